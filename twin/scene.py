@@ -1,0 +1,278 @@
+"""Scenes: one TOML file describing soil, scoop, dig, world, arm, simulation and model fidelity.
+
+Implements ``shared/spec/interfaces.md`` (Scenes) and the defaults of
+``shared/spec/soil_model.md`` section 6. Every key has a default, so an empty
+scene is the seed's test configuration. Unknown keys and impossible values raise
+:class:`SceneError` (one line naming the key, the value and what is allowed);
+values outside the seed's Table 1 ranges but physically possible give a
+:class:`SceneWarning`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import tomllib
+import warnings
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+COMPONENTS = ("F1", "F2", "F3", "F4", "F5", "F6", "F7")
+
+
+class SceneError(ValueError):
+    """A scene key is unknown or its value is impossible."""
+
+
+class SceneWarning(UserWarning):
+    """A scene value is possible but outside the seed's Table 1 range."""
+
+
+@dataclass(frozen=True)
+class Rule:
+    """What a numeric key allows: hard bounds (error) and Table 1 range (warning)."""
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_open: bool = False
+    hi_open: bool = False
+    table: tuple[float, float] | None = None
+
+    def allowed(self) -> str:
+        left = "(" if self.lo_open else "["
+        right = ")" if self.hi_open else "]"
+        return f"{left}{self.lo:g}, {self.hi:g}{right}"
+
+
+def _f(default: Any, rule: Rule | None = None, **meta: Any) -> Any:
+    return field(default=default, metadata={"rule": rule or Rule(), **meta})
+
+
+@dataclass(frozen=True)
+class Soil:
+    """Soil and soil–tool parameters (spec §6). Defaults marked † come from scripts/calibrate_soil.py."""
+
+    cohesion_pa: float = _f(0.0, Rule(0.0, math.inf, table=(0.0, 3500.0)))  # † c
+    friction_angle_deg: float = _f(41.0, Rule(0.0, 90.0, True, True, table=(20.0, 50.0)))  # φ
+    density_kg_m3: float = _f(1480.0, Rule(0.0, math.inf, True, table=(1000.0, 3000.0)))  # γ
+    tool_friction_angle_deg: float = _f(25.0, Rule(0.0, 90.0, False, True, table=(0.0, 50.0)))  # † δ
+    adhesion_pa: float = _f(100.0, Rule(0.0, math.inf, table=(0.0, 5000.0)))  # † c_a
+    shear_modulus_m: float = _f(0.01, Rule(0.0, math.inf, True))  # † k_a
+    bekker_kc: float = _f(1000.0, Rule(0.0, math.inf))  # † k_c, N/m^(n+1)
+    bekker_kphi: float = _f(1.5e6, Rule(0.0, math.inf))  # † k_φ, N/m^(n+2)
+    bekker_n: float = _f(1.1, Rule(0.0, 3.0, True))  # † n
+    surcharge_kg_m2: float = _f(0.0, Rule(0.0, math.inf, table=(0.0, 100.0)))  # q
+
+
+@dataclass(frozen=True)
+class Scoop:
+    """Scoop geometry and contact coefficients (spec §5, §6)."""
+
+    width_m: float = _f(0.052, Rule(0.0, 1.0, True))
+    length_m: float = _f(0.05, Rule(0.0, 1.0, True))
+    thickness_m: float = _f(0.0015, Rule(0.0, 0.05, True))
+    side_contact: float = _f(0.5, Rule(0.0, 1.0))  # † η_s
+    outer_contact: float = _f(0.5, Rule(0.0, 1.0))  # † k_oc
+    side_edge_height_m: float = _f(0.1, Rule(0.0, 1.0))  # † h_e (≤ r, checked in Scene)
+
+
+@dataclass(frozen=True)
+class Dig:
+    """The excavation arc (spec §2): radius, axis height above the soil, speed, end angle."""
+
+    radius_m: float = _f(0.1, Rule(0.0, 1.0, True))
+    axis_height_m: float = _f(0.07, Rule(0.0, math.inf, True, table=(0.04, 0.1)))
+    omega_deg_s: float = _f(5.0, Rule(0.0, 90.0, True, table=(1.0, 10.0)))  # † ω
+    theta_end_deg: float = _f(180.0, Rule(0.0, 180.0, True))
+    lift_m: float = _f(0.1, Rule(0.0, 1.0))  # D → E straight up
+
+
+@dataclass(frozen=True)
+class World:
+    gravity_m_s2: float = _f(9.81, Rule(0.0, 100.0, True))
+
+
+@dataclass(frozen=True)
+class Arm:
+    """Where the dig axis sits for the arm, and the joint controller."""
+
+    axis_origin_m: tuple[float, ...] = _f((), kind="vec3")  # empty: default placement
+    axis_yaw_deg: float = _f(0.0, Rule(-180.0, 180.0))  # frame A's x about world z
+    kp_nm_rad: float = _f(2000.0, Rule(0.0, math.inf))
+    kd_nms_rad: float = _f(100.0, Rule(0.0, math.inf))
+
+
+@dataclass(frozen=True)
+class Sim:
+    """Physics fidelity of `twin run`."""
+
+    timestep_s: float = _f(0.002, Rule(1e-5, 0.05))
+    integrator: str = _f("implicitfast", choices=("euler", "implicitfast", "implicit", "rk4"))
+    soil_every_steps: int = _f(1, Rule(1, 10000))
+    soil_mode: str = _f("closed_loop", choices=("closed_loop", "table", "open_loop"))
+
+
+@dataclass(frozen=True)
+class ModelCfg:
+    """Fidelity of the soil model (spec §3–§5 design choices)."""
+
+    components: tuple[str, ...] = _f(COMPONENTS, kind="components")
+    failure_angle: str = _f("default", choices=("default", "minimize"))
+    denominator_floor: float = _f(0.1, Rule(0.0, 1.0, True, True))  # s_min
+    exit_blend_deg: float = _f(15.0, Rule(0.0, 90.0, True))  # Δ_exit
+    lag_angle_deg: float = _f(math.nan, Rule(-90.0, 90.0), optional=True)  # β_lag, NaN: −β_surf
+    end_angle_deg: float = _f(-90.0, Rule(-180.0, 90.0))  # β_end
+    quadrature_nodes: int = _f(8, Rule(1, 200))
+
+
+SECTIONS: dict[str, type] = {
+    "soil": Soil, "scoop": Scoop, "dig": Dig, "world": World,
+    "arm": Arm, "sim": Sim, "model": ModelCfg,
+}
+
+
+@dataclass(frozen=True)
+class Scene:
+    soil: Soil = Soil()
+    scoop: Scoop = Scoop()
+    dig: Dig = Dig()
+    world: World = World()
+    arm: Arm = Arm()
+    sim: Sim = Sim()
+    model: ModelCfg = ModelCfg()
+    name: str = "default"
+    source_sha256: str = ""
+
+    def replace(self, **sections: dict[str, Any]) -> "Scene":
+        """A copy with keys of some sections changed, validated: ``scene.replace(dig={"omega_deg_s": 2})``."""
+        raw = {s: {**dataclasses.asdict(getattr(self, s)), **sections.get(s, {})} for s in SECTIONS}
+        return build_scene(raw, name=self.name)
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        return {s: dataclasses.asdict(getattr(self, s)) for s in SECTIONS}
+
+
+def _coerce(section: str, key: str, value: Any, f: dataclasses.Field) -> Any:
+    where = f"{section}.{key}"
+    meta = f.metadata
+    if "choices" in meta:
+        if value not in meta["choices"]:
+            raise SceneError(f"{where} = {value!r}: allowed values are {', '.join(meta['choices'])}")
+        return value
+    kind = meta.get("kind")
+    if kind == "components":
+        if isinstance(value, str):
+            value = [v.strip() for v in value.split(",") if v.strip()]
+        bad = [v for v in value if v not in COMPONENTS]
+        if bad or not isinstance(value, (list, tuple)):
+            raise SceneError(f"{where} = {value!r}: allowed is a list of {', '.join(COMPONENTS)}")
+        return tuple(c for c in COMPONENTS if c in value)
+    if kind == "vec3":
+        if isinstance(value, str):
+            value = [v for v in value.strip("[]() ").split(",") if v.strip()]
+        try:
+            vec = tuple(float(v) for v in value)
+        except (TypeError, ValueError):
+            raise SceneError(f"{where} = {value!r}: allowed is [] or three numbers (x, y, z) in metres") from None
+        if len(vec) not in (0, 3) or not all(math.isfinite(v) for v in vec):
+            raise SceneError(f"{where} = {value!r}: allowed is [] or three finite numbers (x, y, z) in metres")
+        return vec
+    rule: Rule = meta["rule"]
+    is_int = f.type in ("int", int)
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        num = float(value)
+    except (TypeError, ValueError):
+        raise SceneError(f"{where} = {value!r}: allowed is a number in {rule.allowed()}") from None
+    if math.isnan(num) and meta.get("optional"):
+        return num
+    if not math.isfinite(num):
+        raise SceneError(f"{where} = {value!r}: allowed is a finite number in {rule.allowed()}")
+    if is_int:
+        if num != int(num):
+            raise SceneError(f"{where} = {value!r}: allowed is an integer in {rule.allowed()}")
+        num = int(num)
+    below = num < rule.lo or (rule.lo_open and num == rule.lo)
+    above = num > rule.hi or (rule.hi_open and num == rule.hi)
+    if below or above:
+        raise SceneError(f"{where} = {value!r}: allowed is {rule.allowed()}")
+    if rule.table and not (rule.table[0] <= num <= rule.table[1]):
+        warnings.warn(
+            f"{where} = {num:g} is outside the seed's Table 1 range [{rule.table[0]:g}, {rule.table[1]:g}]",
+            SceneWarning, stacklevel=4,
+        )
+    return num
+
+
+def build_scene(raw: dict[str, Any], name: str = "scene", source_sha256: str = "") -> Scene:
+    """Validate a nested mapping (as read from TOML) into a :class:`Scene`."""
+    for section in raw:
+        if section not in SECTIONS:
+            raise SceneError(f"unknown section [{section}]: allowed sections are {', '.join(SECTIONS)}")
+    parts: dict[str, Any] = {}
+    for section, cls in SECTIONS.items():
+        given = raw.get(section, {}) or {}
+        if not isinstance(given, dict):
+            raise SceneError(f"[{section}] must be a table of keys")
+        known = {f.name: f for f in fields(cls)}
+        for key in given:
+            if key not in known:
+                raise SceneError(
+                    f"unknown key {section}.{key}: allowed keys in [{section}] are {', '.join(known)}"
+                )
+        parts[section] = cls(**{k: _coerce(section, k, v, known[k]) for k, v in given.items()})
+    scene = Scene(**parts, name=name, source_sha256=source_sha256)
+    _check_cross(scene)
+    return scene
+
+
+def _check_cross(scene: Scene) -> None:
+    r = scene.dig.radius_m
+    if scene.scoop.side_edge_height_m > r:
+        raise SceneError(
+            f"scoop.side_edge_height_m = {scene.scoop.side_edge_height_m:g}: allowed is [0, dig.radius_m = {r:g}]"
+        )
+    if scene.scoop.length_m >= math.pi * r:
+        raise SceneError(f"scoop.length_m = {scene.scoop.length_m:g}: allowed is below π·dig.radius_m = {math.pi * r:g}")
+
+
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """``section.key=value`` → (section, key, value); the value is read as TOML when it parses."""
+    if "=" not in text or "." not in text.split("=", 1)[0]:
+        raise SceneError(f"--set {text!r}: allowed form is section.key=value")
+    lhs, rhs = text.split("=", 1)
+    section, key = lhs.strip().split(".", 1)
+    try:
+        value = tomllib.loads(f"v = {rhs.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = rhs.strip()
+    return section, key, value
+
+
+def load_scene(path: str | Path | None, overrides: list[str] | tuple[str, ...] = ()) -> Scene:
+    """Read a scene TOML (None: the default scene) and apply ``--set`` overrides."""
+    raw: dict[str, Any] = {}
+    sha = ""
+    name = "default"
+    if path is not None:
+        p = Path(path)
+        if not p.is_file():
+            raise SceneError(f"scene file {str(p)!r} does not exist")
+        data = p.read_bytes()
+        sha = hashlib.sha256(data).hexdigest()
+        name = p.stem
+        try:
+            raw = tomllib.loads(data.decode())
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+            raise SceneError(f"scene file {str(p)!r} is not valid TOML: {e}") from None
+    for text in overrides:
+        section, key, value = parse_override(text)
+        raw.setdefault(section, {})
+        if not isinstance(raw[section], dict):
+            raise SceneError(f"[{section}] must be a table of keys")
+        raw[section][key] = value
+        sha = hashlib.sha256((sha + text).encode()).hexdigest()
+    return build_scene(raw, name=name, source_sha256=sha)

@@ -1,0 +1,147 @@
+"""Sub-forces of the failure wedge and the passive earth pressure P (spec §3–4; seed §3.2).
+
+All functions are vectorised over the θ samples of a :class:`~twin.soil.geometry.Contact`.
+Directions here follow the seed's wedge equilibrium (x horizontal, "y" = z vertical).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from twin.soil.geometry import Contact
+from twin.soil.params import SoilParams
+from twin.soil.quadrature import nodes_on
+
+
+def floor_smooth(x: np.ndarray, s_min: float) -> np.ndarray:
+    """C¹ lower bound of a denominator (spec §4): x for x ≥ s_min, s/2 + x²/(2s) on [0, s), s/2 below.
+
+    It changes nothing where x ≥ s_min, so a sample is flagged valid exactly where it is untouched.
+    """
+    xc = np.clip(x, 0.0, s_min)
+    return np.where(x >= s_min, x, 0.5 * s_min + xc * xc / (2.0 * s_min))
+
+
+def default_failure_angle(p: SoilParams) -> float:
+    """ρ = π/4 + φ/2 (seed §3.2, after Swick & Perumpral)."""
+    return 0.25 * np.pi + 0.5 * p.phi_rad
+
+
+def soil_weight(c: Contact, p: SoilParams) -> np.ndarray:
+    """W = γ g w r [r (sin β_e − sin β_s) − h0 (β_e − β_s)], closed form of the seed's integral (spec §3)."""
+    return p.gamma_kg_m3 * p.g_m_s2 * p.w_m * p.r_m * (
+        p.r_m * (np.sin(c.beta_e) - np.sin(c.beta_s)) - c.h0 * (c.beta_e - c.beta_s))
+
+
+def adhesion(c: Contact, p: SoilParams) -> tuple[np.ndarray, np.ndarray]:
+    """(F_cax, F_cay) = c_a w r (sin β_e − sin β_s, cos β_s − cos β_e), closed form (spec §3)."""
+    k = p.ca_pa * p.w_m * p.r_m
+    return k * (np.sin(c.beta_e) - np.sin(c.beta_s)), k * (np.cos(c.beta_s) - np.cos(c.beta_e))
+
+
+@dataclass(frozen=True)
+class WallShear:
+    """Both side walls' shear integrals over the soil-covered sector (spec §3, F_i; §5, F3/F4).
+
+    x = 2∫∫ τ_ca ρ' cos α dρ' dα, z = the same with sin α, m = 2∫∫ τ_ca ρ'² dρ' dα.
+    """
+
+    x: np.ndarray
+    z: np.ndarray
+    m: np.ndarray
+
+
+def wall_shear(c: Contact, p: SoilParams, r_outer: float) -> WallShear:
+    """Side-wall shear integrals with radial limits h0/cos α … r_outer, by tensor Gauss–Legendre."""
+    n = p.nodes
+    alpha, wa = nodes_on(c.beta_i1, c.beta_i2, n)                 # (N, n)
+    ca = np.cos(alpha)
+    h0 = c.h0[..., None]
+    rho, wr = nodes_on(h0 / ca, np.full_like(alpha, r_outer), n)  # (N, n, n)
+    ks = p.K0 * p.gamma_kg_m3 * p.g_m_s2 * np.tan(p.delta_rad)
+    sigma_term = p.ca_pa + ks * (rho * ca[..., None] - h0[..., None])
+    slip = 1.0 - np.exp(-rho * (alpha - c.beta[..., None])[..., None] / p.ka_m)
+    tw = sigma_term * slip * rho * wr                            # τ ρ' dρ'
+    a1 = tw.sum(-1)
+    a2 = (tw * rho).sum(-1)
+    return WallShear(2.0 * (wa * ca * a1).sum(-1), 2.0 * (wa * np.sin(alpha) * a1).sum(-1), 2.0 * (wa * a2).sum(-1))
+
+
+@dataclass(frozen=True)
+class Wedge:
+    """The wedge's sub-forces (N), the failure angle ρ and P, with the validity flag (spec §3–4)."""
+
+    W: np.ndarray
+    F_q: np.ndarray
+    F_c: np.ndarray
+    F_cax: np.ndarray
+    F_cay: np.ndarray
+    F_ix: np.ndarray
+    F_iy: np.ndarray
+    F_ac: np.ndarray
+    rho: np.ndarray
+    P: np.ndarray
+    valid: np.ndarray
+
+
+def _pressure(c: Contact, p: SoilParams, W, Fcax, Fcay, Fix, Fiy, rho):
+    """P and its pieces for given ρ (broadcasts: ρ may carry a trailing grid axis)."""
+    d = c.depth if np.ndim(rho) == c.depth.ndim else c.depth[..., None]
+    beta = c.beta if np.ndim(rho) == c.beta.ndim else c.beta[..., None]
+    if np.ndim(rho) != np.ndim(c.depth):
+        W, Fcax, Fcay, Fix, Fiy = (v[..., None] for v in (W, Fcax, Fcay, Fix, Fiy))
+    sr = np.sin(rho)
+    F_q = p.q_kg_m2 * p.g_m_s2 * p.w_m * d * np.cos(rho) / sr
+    F_c = p.c_pa * p.w_m * d / sr
+    v = p.omega_rad_s * p.r_m
+    den_ac = np.sin(beta + rho)
+    F_ac = p.gamma_kg_m3 * p.w_m * d * v * v * np.sin(beta) / floor_smooth(den_ac, p.s_min)
+    pr = p.phi_rad + rho
+    num = (W + F_q + Fcay + Fiy) * np.sin(pr) + (Fcax + Fix) * np.cos(pr) + (F_c + F_ac) * np.cos(p.phi_rad)
+    den = np.sin(beta + p.delta_rad + pr)
+    P = num / floor_smooth(den, p.s_min)
+    valid = (den >= p.s_min) & (den_ac >= p.s_min)
+    return P, F_q, F_c, F_ac, valid
+
+
+def _minimise_rho(c, p, W, Fcax, Fcay, Fix, Fiy) -> np.ndarray:
+    """ρ* = argmin_ρ P(ρ) over the valid window (seed: passive failure minimises P), per sample.
+
+    A 2° grid over (1°, 89°) brackets the minimum; golden-section search refines it to ~1e-6 rad.
+    Samples with no valid ρ keep the default π/4 + φ/2.
+    """
+    grid = np.radians(np.arange(1.0, 89.01, 2.0))
+    P, *_, valid = _pressure(c, p, W, Fcax, Fcay, Fix, Fiy, np.broadcast_to(grid, c.depth.shape + grid.shape))
+    P = np.where(valid, P, np.inf)
+    k = np.argmin(P, axis=-1)
+    any_valid = np.isfinite(np.take_along_axis(P, k[..., None], -1)[..., 0])
+    lo = grid[np.maximum(k - 1, 0)]
+    hi = grid[np.minimum(k + 1, grid.size - 1)]
+    g = 0.5 * (np.sqrt(5.0) - 1.0)
+
+    def f(x):
+        Px, *_, ok = _pressure(c, p, W, Fcax, Fcay, Fix, Fiy, x)
+        return np.where(ok, Px, np.inf)
+
+    for _ in range(40):
+        x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
+        left = f(x1) < f(x2)
+        hi, lo = np.where(left, x2, hi), np.where(left, lo, x1)
+    best = 0.5 * (lo + hi)
+    return np.where(any_valid, best, default_failure_angle(p))
+
+
+def wedge(c: Contact, p: SoilParams, shear: WallShear | None) -> Wedge:
+    """Solve the wedge: sub-forces, failure angle and P (spec §4)."""
+    W = soil_weight(c, p)
+    Fcax, Fcay = adhesion(c, p)
+    zero = np.zeros_like(W)
+    Fix, Fiy = (shear.x, shear.z) if shear is not None else (zero, zero)
+    if p.minimize_rho:
+        rho = _minimise_rho(c, p, W, Fcax, Fcay, Fix, Fiy)
+    else:
+        rho = np.full_like(W, default_failure_angle(p))
+    P, F_q, F_c, F_ac, valid = _pressure(c, p, W, Fcax, Fcay, Fix, Fiy, rho)
+    return Wedge(W, F_q, F_c, Fcax, Fcay, Fix, Fiy, F_ac, rho, P, valid)

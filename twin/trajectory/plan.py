@@ -1,0 +1,164 @@
+"""The timed S–A–B–C–D–E joint trajectory of one scene (issue 4).
+
+:func:`plan_scene` chains :mod:`~twin.trajectory.arc` (frame A, stage angles),
+:mod:`~twin.trajectory.ik` (q(θ) and q(s) on one branch) and
+:mod:`~twin.trajectory.timing` (θ(t), s(t) with ruckig), samples the joint
+trajectory at ``scene.sim.timestep_s`` and checks it numerically against the
+arm's position, velocity, acceleration and jerk limits.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from twin.cli import RunError
+from twin.scene import Scene
+from twin.trajectory.arc import Arc, arc_from_scene
+from twin.trajectory.ik import ArcIK, solve_arc
+from twin.trajectory.timing import LIFT_SPEED_CAP_M_S, Timing, path_limits, time_dig
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Per-joint limits used by the plan (rad, rad/s, rad/s², rad/s³)."""
+
+    names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+
+
+def robot_for(scene: Scene) -> tuple[pin.Model, JointLimits]:
+    """The Pinocchio model of the arm with its scoop (``twin.robot``) and its joint limits."""
+    from twin import robot
+
+    model = robot.build_pin_model(scene)
+    lim = np.asarray(robot.POSITION_LIMITS_RAD, dtype=float)
+    return model, JointLimits(tuple(robot.JOINT_NAMES), lim[:, 0].copy(), lim[:, 1].copy(),
+                              np.asarray(robot.VELOCITY_LIMITS_RAD_S, dtype=float),
+                              np.asarray(robot.ACCELERATION_LIMITS_RAD_S2, dtype=float),
+                              np.asarray(robot.JERK_LIMITS_RAD_S3, dtype=float))
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """A sampled joint trajectory: t (s), θ (rad), lift s (m), stage, q, q̇, q̈, q⃛ (N×6)."""
+
+    t: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    lift: np.ndarray
+    stage: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    qddd: np.ndarray  # numerical derivative of q̈ (the jerk check)
+    arc: Arc
+    timing: Timing
+    ik: ArcIK
+    limits: JointLimits
+    stage_times: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def dt(self) -> float:
+        return float(self.t[1] - self.t[0])
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, q̇, q̈) at any t: cubic Hermite on (q, q̇) between samples, linear q̇ and q̈; held outside."""
+        t = float(np.clip(t, self.t[0], self.t[-1]))
+        i = int(min(np.searchsorted(self.t, t, side="right") - 1, len(self.t) - 2))
+        h = self.t[i + 1] - self.t[i]
+        x = (t - self.t[i]) / h
+        h00, h10, h01, h11 = 2 * x**3 - 3 * x**2 + 1, x**3 - 2 * x**2 + x, -2 * x**3 + 3 * x**2, x**3 - x**2
+        q = h00 * self.q[i] + h10 * h * self.qd[i] + h01 * self.q[i + 1] + h11 * h * self.qd[i + 1]
+        qd = (1 - x) * self.qd[i] + x * self.qd[i + 1]
+        qdd = (1 - x) * self.qdd[i] + x * self.qdd[i + 1]
+        return q, qd, qdd
+
+    def theta_at(self, t: float) -> float:
+        """θ (rad) at any t."""
+        return float(np.interp(t, self.t, self.theta))
+
+    @property
+    def residual_pos_m(self) -> float:
+        return max(p.residual_pos_m for p in self._paths())
+
+    @property
+    def residual_rot_rad(self) -> float:
+        return max(p.residual_rot_rad for p in self._paths())
+
+    @property
+    def deviation_pos_m(self) -> float:
+        return max(p.deviation_pos_m for p in self._paths())
+
+    @property
+    def deviation_rot_rad(self) -> float:
+        return max(p.deviation_rot_rad for p in self._paths())
+
+    def _paths(self):
+        return [self.ik.arc] + ([self.ik.lift] if self.ik.lift is not None else [])
+
+
+def _joint_samples(ik: ArcIK, timing: Timing, t: np.ndarray) -> tuple[np.ndarray, ...]:
+    th, thd, thdd, s, sd, sdd = timing.sample(t)
+    S = ik.arc.spline
+    q, qd, qdd = S(th), S(th, 1) * thd[:, None], S(th, 2) * thd[:, None] ** 2 + S(th, 1) * thdd[:, None]
+    on_lift = t >= timing.t_D
+    if ik.lift is not None and on_lift.any():
+        L, sl = ik.lift.spline, s[on_lift]
+        q[on_lift] = L(sl)
+        qd[on_lift] = L(sl, 1) * sd[on_lift, None]
+        qdd[on_lift] = L(sl, 2) * sd[on_lift, None] ** 2 + L(sl, 1) * sdd[on_lift, None]
+    return th, thd, s, q, qd, qdd
+
+
+def check_limits(t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, qddd: np.ndarray,
+                 lim: JointLimits) -> None:
+    """Raise :class:`RunError` naming the joint and time of the first sample outside a limit."""
+    checks = [
+        ("position", q < lim.lower, q > lim.upper, q, f"[{{lo:.3f}}, {{hi:.3f}}] rad"),
+        ("velocity", np.abs(qd) > lim.velocity, None, qd, "±{v:.3g} rad/s"),
+        ("acceleration", np.abs(qdd) > lim.acceleration, None, qdd, "±{a:.3g} rad/s²"),
+        ("jerk", np.abs(qddd) > lim.jerk, None, qddd, "±{j:.3g} rad/s³"),
+    ]
+    for what, bad1, bad2, x, allowed in checks:
+        bad = bad1 if bad2 is None else (bad1 | bad2)
+        if bad.any():
+            k, j = np.argwhere(bad)[0]
+            txt = allowed.format(lo=lim.lower[j], hi=lim.upper[j], v=lim.velocity[j], a=lim.acceleration[j], j=lim.jerk[j])
+            raise RunError(f"t = {t[k]:.3f} s: joint {lim.names[j]} {what} {x[k, j]:.4g} is outside {txt}")
+
+
+def plan_scene(scene: Scene, dt: float | None = None) -> Plan:
+    """Plan the dig of ``scene``: sampled at ``dt`` (default ``scene.sim.timestep_s``)."""
+    dt = float(scene.sim.timestep_s if dt is None else dt)
+    arc = arc_from_scene(scene)
+    model, lim = robot_for(scene)
+    ik = solve_arc(model, arc, lim.lower, lim.upper)
+    omega = math.radians(scene.dig.omega_deg_s)
+    arc_lim = path_limits(ik.arc.spline, ik.arc.u, lim.velocity, lim.acceleration, lim.jerk, vel_cap=omega)
+    lift_lim = None
+    if ik.lift is not None:
+        lift_lim = path_limits(ik.lift.spline, ik.lift.u, lim.velocity, lim.acceleration, lim.jerk,
+                               vel_cap=LIFT_SPEED_CAP_M_S)
+    timing = time_dig(arc.theta0, arc.theta3, omega, arc.lift, arc_lim, lift_lim, dt)
+    n = int(math.ceil(timing.t_E / dt - 1e-9))
+    t = np.arange(n + 1) * dt
+    th, thd, s, q, qd, qdd = _joint_samples(ik, timing, t)
+    qddd = np.gradient(qdd, dt, axis=0)
+    check_limits(t, q, qd, qdd, qddd, lim)
+    stage = arc.stage_of(th, s)
+    times = {"S": 0.0, "A": timing.t_A}
+    for name, ang in (("B", arc.theta1), ("C", arc.theta2)):
+        if ang <= arc.theta3 - timing.stop_distance_rad:
+            times[name] = timing.t_A + (ang - arc.theta0) / omega
+        elif ang <= arc.theta3:
+            times[name] = float(np.interp(ang, th[t <= timing.t_D], t[t <= timing.t_D]))
+    times["D"], times["E"] = timing.t_D, timing.t_E
+    return Plan(t, th, thd, s, stage, q, qd, qdd, qddd, arc, timing, ik, lim, times)

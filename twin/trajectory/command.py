@@ -1,0 +1,155 @@
+"""``twin plan SCENE --out DIR``: plan.csv, plan.json, plan.png (issue 4; interfaces.md).
+
+Every file is written atomically (a temporary file in DIR, then ``os.replace``) and
+never contains NaN.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import tempfile
+from importlib.metadata import version
+from pathlib import Path
+
+import numpy as np
+
+from twin.cli import RunError
+from twin.scene import Scene
+from twin.trajectory.plan import Plan, plan_scene
+
+CSV_COLUMNS = (["t_s", "theta_deg", "stage"] + [f"q{i}" for i in range(1, 7)]
+               + [f"qd{i}" for i in range(1, 7)] + [f"qdd{i}" for i in range(1, 7)])
+#: Printed precision: t to 0.1 µs, θ in degrees and every joint value to 1e-9 (rad, rad/s, rad/s²).
+CSV_DECIMALS = 9
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` via a temporary file in the same directory and ``os.replace``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def plan_csv(plan: Plan) -> bytes:
+    """The plan as CSV text (columns :data:`CSV_COLUMNS`)."""
+    num = np.column_stack([plan.t, np.degrees(plan.theta), plan.q, plan.qd, plan.qdd])
+    if not np.isfinite(num).all():
+        raise RunError("the plan has non-finite samples")
+    num = np.round(num, CSV_DECIMALS) + 0.0  # no "-0.000000000"
+    fmt = f"%.{CSV_DECIMALS}f"
+    lines = [",".join(CSV_COLUMNS)]
+    for row, st in zip(num, plan.stage):
+        vals = [fmt % v for v in row]
+        lines.append(",".join([f"{row[0]:.7f}", vals[1], st] + vals[2:]))
+    return ("\n".join(lines) + "\n").encode()
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for dist, key in (("mujoco", "mujoco"), ("pin", "pin"), ("ruckig", "ruckig"), ("numpy", "numpy")):
+        try:
+            out[key] = version(dist)
+        except Exception:  # noqa: BLE001 - a missing distribution is reported, not fatal
+            out[key] = "unknown"
+    return out
+
+
+def plan_summary(plan: Plan, scene: Scene) -> dict:
+    """The plan's metadata for plan.json."""
+    tm, lim = plan.timing, plan.limits
+    peaks = {k: np.max(np.abs(x), axis=0) for k, x in (("velocity", plan.qd), ("acceleration", plan.qdd),
+                                                       ("jerk", plan.qddd))}
+    return {
+        "scene": scene.name,
+        "scene_sha256": scene.source_sha256,
+        "timestep_s": plan.dt,
+        "samples": int(len(plan.t)),
+        "omega_deg_s": math.degrees(tm.omega),
+        "stage_times_s": plan.stage_times,
+        "stage_angles_deg": {k: math.degrees(v) for k, v in plan.arc.stage_angles.items()},
+        "stop_distance_deg": math.degrees(tm.stop_distance_rad),
+        "cruise_end_deg": math.degrees(plan.arc.theta3 - tm.stop_distance_rad),
+        "lift_m": plan.arc.lift,
+        "axis_origin_m": plan.arc.axis_origin.tolist(),
+        "arc_frame_R": plan.arc.R_A.tolist(),
+        "joint_names": list(lim.names),
+        "q_start_rad": plan.q[0].tolist(),
+        "limits": {
+            "position_rad": np.column_stack([lim.lower, lim.upper]).tolist(),
+            "velocity_rad_s": lim.velocity.tolist(),
+            "acceleration_rad_s2": lim.acceleration.tolist(),
+            "jerk_rad_s3": lim.jerk.tolist(),
+            "theta": {"velocity_rad_s": tm.arc_limits.velocity, "acceleration_rad_s2": tm.arc_limits.acceleration,
+                      "jerk_rad_s3": tm.arc_limits.jerk},
+            "lift": None if tm.lift_limits is None else {
+                "velocity_m_s": tm.lift_limits.velocity, "acceleration_m_s2": tm.lift_limits.acceleration,
+                "jerk_m_s3": tm.lift_limits.jerk},
+        },
+        "peak_abs_qd_rad_s": peaks["velocity"].tolist(),
+        "peak_abs_qdd_rad_s2": peaks["acceleration"].tolist(),
+        "peak_abs_qddd_rad_s3": peaks["jerk"].tolist(),
+        "max_ik_residual": {"position_m": plan.residual_pos_m, "orientation_rad": plan.residual_rot_rad},
+        "max_path_deviation": {"position_m": plan.deviation_pos_m, "orientation_rad": plan.deviation_rot_rad},
+        "min_jacobian_singular_value": min(p.sigma_min for p in plan._paths()),
+        "min_joint_limit_margin_rad": min(p.limit_margin_rad for p in plan._paths()),
+        "ik_samples": {"arc": int(len(plan.ik.arc.u)), "lift": 0 if plan.ik.lift is None else int(len(plan.ik.lift.u))},
+        "versions": _versions(),
+    }
+
+
+def plan_png(plan: Plan) -> bytes:
+    """Joint angles and θ̇ against t, stages shaded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(9, 6.5))
+    for j in range(plan.q.shape[1]):
+        a1.plot(plan.t, plan.q[:, j], label=plan.limits.names[j])
+    a2.plot(plan.t, np.degrees(plan.theta_dot), color="k", label="θ̇")
+    a2b = a2.twinx()
+    a2b.plot(plan.t, 1000 * plan.lift, color="tab:red", lw=1, label="lift")
+    a2b.set_ylabel("lift (mm)", color="tab:red")
+    names = list(plan.stage_times)
+    colors = ["#eeeeee", "#fde9c9", "#f9d29b", "#e5f0d8", "#dbe8f6"]
+    for k, (s0, s1) in enumerate(zip(names[:-1], names[1:])):
+        for ax in (a1, a2):
+            ax.axvspan(plan.stage_times[s0], plan.stage_times[s1], color=colors[k % len(colors)], zorder=0)
+        a1.text(0.5 * (plan.stage_times[s0] + plan.stage_times[s1]), 1.0, f"{s0}-{s1}",
+                transform=a1.get_xaxis_transform(), ha="center", va="bottom", fontsize=8)
+    a1.set_ylabel("q (rad)")
+    a1.legend(fontsize=7, ncol=3, loc="lower left")
+    a2.set_ylabel("θ̇ (deg/s)")
+    a2.set_xlabel("t (s)")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def write_plan(plan: Plan, scene: Scene, out_dir: Path, png: bool = True) -> None:
+    """Write plan.csv, plan.json and (optionally) plan.png into ``out_dir``."""
+    out_dir = Path(out_dir)
+    write_atomic(out_dir / "plan.csv", plan_csv(plan))
+    text = json.dumps(plan_summary(plan, scene), indent=2, allow_nan=False)
+    write_atomic(out_dir / "plan.json", (text + "\n").encode())
+    if png:
+        write_atomic(out_dir / "plan.png", plan_png(plan))
+
+
+def plan_command(scene: Scene, out_dir: Path) -> None:
+    """``twin plan``: plan the scene and write its files (RunError → exit 1, SceneError → exit 2)."""
+    write_plan(plan_scene(scene), scene, Path(out_dir))

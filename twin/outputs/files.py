@@ -1,0 +1,89 @@
+"""Atomic, NaN-free file writing: a failed run loses nothing already written and never writes NaN."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+
+class NonFiniteError(ValueError):
+    """A value to be written is NaN or infinite."""
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; on success it replaces ``path`` in one step, else it is removed."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_csv(path: str | Path, columns: Mapping[str, Sequence | np.ndarray], fmt: str = "%.9g") -> None:
+    """Write named columns of equal length as CSV; numeric columns must be finite."""
+    names = list(columns)
+    cols = [np.asarray(columns[n]) for n in names]
+    n_rows = {len(c) for c in cols}
+    if len(n_rows) > 1:
+        raise ValueError(f"columns of unequal length: {dict(zip(names, map(len, cols)))}")
+    text_cols = []
+    for name, c in zip(names, cols):
+        if c.dtype.kind in "fc" or c.dtype.kind in "iu":
+            if c.dtype.kind == "f" and not np.all(np.isfinite(c)):
+                bad = int(np.flatnonzero(~np.isfinite(c))[0])
+                raise NonFiniteError(f"column {name} has a non-finite value at row {bad}")
+            text_cols.append([fmt % v for v in c] if c.dtype.kind == "f" else [str(int(v)) for v in c])
+        elif c.dtype.kind == "b":
+            text_cols.append(["1" if v else "0" for v in c])
+        else:
+            text_cols.append([str(v) for v in c])
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(names)
+        w.writerows(zip(*text_cols))
+
+
+def _check_finite(obj, where: str = "") -> None:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        raise NonFiniteError(f"non-finite value at {where or 'top level'}")
+    if isinstance(obj, Mapping):
+        for k, v in obj.items():
+            _check_finite(v, f"{where}.{k}" if where else str(k))
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            _check_finite(v, f"{where}[{i}]")
+
+
+def _plain(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Mapping):
+        return {k: _plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    return obj
+
+
+def write_json(path: str | Path, obj) -> None:
+    """Write JSON (numpy values converted); refuses NaN and infinities."""
+    obj = _plain(obj)
+    _check_finite(obj)
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(obj, indent=2, allow_nan=False) + "\n")

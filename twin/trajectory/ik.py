@@ -3,8 +3,9 @@
 Damped least squares on ``pin.log6`` of the frame error with the frame Jacobian in
 the LOCAL frame and ``pin.Jlog6``, as in Pinocchio's inverse-kinematics example,
 warm-started sample to sample along the path so the solution stays on one branch:
-the branch of :data:`SEED_Q` (elbow up: shoulder lift < 0 < elbow; wrist 2 near
-−π/2 so the tool's z lies in the plane of the arm). Each sample is checked for
+elbow up (shoulder lift < 0 < elbow), with the wrist configuration of the best of a
+few seeds (:func:`seed_candidates`, :func:`start_configuration`: the one farthest
+from singularities over a coarse pass of the arc). Each sample is checked for
 convergence, joint limits (with :data:`LIMIT_MARGIN_RAD`) and singularity (smallest
 singular value of the 6×6 Jacobian below :data:`SIGMA_MIN`); failures raise
 :class:`twin.cli.RunError` naming θ (or the lift height) and the joint.
@@ -29,8 +30,6 @@ from twin.cli import RunError
 from twin.trajectory.arc import Arc
 
 FRAME = "scoop_axis"
-#: Seed of the chosen branch (rad): elbow up, wrist 2 at −π/2, for a dig in +x of the base.
-SEED_Q = np.array([0.0, -1.0, 1.6, 0.0, -math.pi / 2, 0.0])
 SIGMA_MIN = 0.02  # smallest allowed singular value of the 6×6 LOCAL Jacobian (m or rad per rad)
 LIMIT_MARGIN_RAD = 0.02  # required distance from joint position limits
 IK_TOL = 1e-10  # ‖log6‖ at convergence
@@ -46,8 +45,12 @@ def joint_names(model: pin.Model) -> list[str]:
 
 
 def solve_pose(model: pin.Model, data: pin.Data, fid: int, p: np.ndarray, R: np.ndarray, q0: np.ndarray,
-               max_iter: int = 200, damp: float = 1e-10) -> tuple[np.ndarray, float]:
-    """DLS IK of frame ``fid`` to world pose (p, R) from ``q0``; returns (q, ‖log6 error‖)."""
+               max_iter: int = 200, damp: float = 1e-10, max_step: float = 0.2) -> tuple[np.ndarray, float]:
+    """DLS IK of frame ``fid`` to world pose (p, R) from ``q0``; returns (q, ‖log6 error‖).
+
+    Each step is the damped least-squares solution, shortened to ``max_step`` (rad) so a
+    distant seed converges to the nearby solution of its branch.
+    """
     oMdes = pin.SE3(R, p)
     q = q0.copy()
     err = np.full(6, np.inf)
@@ -61,7 +64,8 @@ def solve_pose(model: pin.Model, data: pin.Data, fid: int, p: np.ndarray, R: np.
         J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
         J = -pin.Jlog6(iMd.inverse()) @ J
         v = -J.T @ np.linalg.solve(J @ J.T + damp * np.eye(6), err)
-        q = pin.integrate(model, q, v)
+        step = np.linalg.norm(v)
+        q = pin.integrate(model, q, v if step < max_step else v * (max_step / step))
     return q, float(np.linalg.norm(err))
 
 
@@ -162,6 +166,56 @@ def solve_path(model: pin.Model, pose: PoseFn, u0: float, u1: float, q0: np.ndar
     return PathIK(u, qs, spline, rp, rr, dp, dr, smin, margin)
 
 
+def _fk(model: pin.Model, data: pin.Data, fid: int, q: np.ndarray) -> pin.SE3:
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacement(model, data, fid)
+    return data.oMf[fid]
+
+
+def seed_candidates(arc: Arc) -> list[np.ndarray]:
+    """Seeds on the elbow-up branch (shoulder lift < 0 < elbow), pan towards the axis, wrists varied."""
+    pan = math.atan2(arc.axis_origin[1], arc.axis_origin[0]) - math.asin(
+        min(1.0, 0.10915 / max(1e-9, float(np.hypot(arc.axis_origin[0], arc.axis_origin[1])))))
+    out = []
+    for w2 in (-math.pi / 2, math.pi / 2):
+        for w1 in (-math.pi / 2, 0.0, -math.pi):
+            for w3 in (0.0, math.pi / 2, -math.pi / 2, math.pi):
+                out.append(np.array([pan, -1.0, 1.6, w1, w2, w3]))
+    return out
+
+
+def start_configuration(model: pin.Model, arc: Arc, lower: np.ndarray, upper: np.ndarray,
+                        seed: np.ndarray | None = None, frame: str = FRAME) -> np.ndarray:
+    """q at S (θ = 0): from ``seed`` if given, else the best of :func:`seed_candidates`.
+
+    Best: converged, elbow up (elbow > 0), inside the limits with the largest smallest
+    singular value over a coarse pass of the whole arc (so the wrist configuration that the
+    warm start then keeps is the one away from the wrist singularity all along).
+    """
+    fid = model.getFrameId(frame)
+    data = model.createData()
+    p0, R0 = arc.scoop_axis_pose(0.0)
+    seeds = seed_candidates(arc) if seed is None else [np.asarray(seed, dtype=float)]
+    best, best_score = None, -np.inf
+    coarse = np.linspace(0.0, arc.theta3, 7)
+    for s0 in seeds:
+        q, err = solve_pose(model, data, fid, p0, R0, s0.copy(), max_iter=2000, damp=1e-6, max_step=0.05)
+        q, err = solve_pose(model, data, fid, p0, R0, q)
+        if err > 1e-8 or (seed is None and q[2] <= 0):
+            continue
+        score, qc = np.inf, q.copy()
+        for th in coarse:
+            qc, e = solve_pose(model, data, fid, *arc.scoop_axis_pose(float(th)), qc)
+            inside = np.all(qc > lower + LIMIT_MARGIN_RAD) and np.all(qc < upper - LIMIT_MARGIN_RAD)
+            score = min(score, sigma_min(model, data, fid, qc) if (e < 1e-8 and inside) else -1.0)
+        if score > best_score + 1e-9:
+            best, best_score = q, score
+    if best is None:
+        raise RunError(f"θ = 0.0° (S): the scoop_axis pose at {np.round(arc.axis_origin, 3).tolist()} is out of "
+                       f"reach of the arm; allowed is a pose the arm reaches — move arm.axis_origin_m")
+    return best
+
+
 @dataclass(frozen=True)
 class ArcIK:
     """The joint path of the whole dig: the arc q(θ) and the lift q(s)."""
@@ -173,17 +227,14 @@ class ArcIK:
 
 def solve_arc(model: pin.Model, arc: Arc, lower: np.ndarray, upper: np.ndarray,
               seed: np.ndarray | None = None, frame: str = FRAME) -> ArcIK:
-    """IK along S→D (θ) and D→E (lift) on the branch of ``seed`` (default :data:`SEED_Q` turned by the yaw)."""
+    """IK along S→D (θ) and D→E (lift), warm-started from :func:`start_configuration` (one branch)."""
     fid = model.getFrameId(frame)
     if fid >= len(model.frames):
         raise RunError(f"the robot model has no frame {frame!r}")
-    q_seed = SEED_Q.copy() if seed is None else np.asarray(seed, dtype=float).copy()
-    if seed is None:
-        q_seed[0] = math.atan2(arc.axis_origin[1], arc.axis_origin[0]) - math.atan2(0.10915, 0.5)
     data = model.createData()
     p0, R0 = arc.scoop_axis_pose(0.0)
-    q_start, err = solve_pose(model, data, fid, p0, R0, q_seed, max_iter=1000, damp=1e-6)
-    q_start, err = solve_pose(model, data, fid, p0, R0, q_start)
+    q_start = start_configuration(model, arc, lower, upper, seed, frame)
+    err = float(np.linalg.norm(pin.log6(_fk(model, data, fid, q_start).actInv(pin.SE3(R0, p0))).vector))
     names = joint_names(model)
     _check(model, q_start, "θ = 0.0° (S)", names, err, sigma_min(model, data, fid, q_start), lower, upper)
     n_arc = max(9, int(math.ceil(arc.theta3 / math.radians(2.0))) + 1)

@@ -165,7 +165,7 @@ def build_spec(scene: Scene, *, viewing: bool = False) -> mujoco.MjSpec:
     scoop = sensor.add_body(name=SCOOP_BODY, pos=[0.0, 0.0, SENSOR_HEIGHT_M])
     mp = g.mass_props_body()
     _set_inertial(scoop, mp)
-    q_axis = _quat(g.R_body_S.T)
+    q_axis = _quat(g.R_body_S)
     scoop.add_site(name=FT_SITE)
     scoop.add_site(name=SCOOP_AXIS, pos=g.axis_in_body, quat=q_axis)
     scoop.add_site(name=SCOOP_TIP, pos=g.S_to_body(g.tip_S), quat=q_axis)

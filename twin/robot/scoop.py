@@ -17,8 +17,15 @@ moves at its lowest point, z up, y = z × x the dig axis):
   mounting plate on the sensor's measuring face, at distance ``BRACKET_OFFSET_M`` (b)
   from the axis on the −u side. So the wrist swings on the other side of the axis.
 
-``h_e`` is ``scene.scoop.side_edge_height_m`` clipped to [0, r] (a wall higher than r
-would cross the axis; the scene already rejects h_e > r).
+``h_e`` (the walls' radial height) is ``scene.scoop.side_edge_height_m`` clipped to
+[``SIDE_WALL_MIN_FRACTION`` · r, r]. The upper bound: a wall higher than r would cross
+the axis. The lower bound: the scene's h_e is a *calibrated contact parameter* of the
+soil model (F6, marked † in twin/scene.py; 2.31 mm after calibration), not a drawing
+dimension, and walls that low would hold ~6 cm³ instead of the seed's 145 cm³. Even
+full-sector walls (h_e = r) hold only 130 cm³ with the scene's w, l, r, so the default
+lower bound is r itself (fraction 1.0): the walls are full sectors and the effective
+volume is as close to the seed's as these dimensions allow. ``ScoopGeometry`` accepts
+any h_e ∈ [0, r] when built directly.
 
 Effective volume = w × area enclosed by the arc, the walls' inner edge and the
 back plate = w · (l / (2r)) · (r² − (r − h_e)²). With the seed's defaults
@@ -40,6 +47,8 @@ import numpy as np
 from twin.robot.massprops import MassProps, annular_sector, box, cylinder
 from twin.scene import Scene
 
+#: Lower clip of the side walls' radial height, as a fraction of r (module docstring).
+SIDE_WALL_MIN_FRACTION = 1.0
 #: Aluminium density (kg/m³), scoop and bracket (issue 3).
 ALUMINIUM_KG_M3 = 2700.0
 #: b: distance from the dig axis to the sensor's measuring face, on the −u side (m).
@@ -72,7 +81,14 @@ class ScoopGeometry:
         s = scene.scoop
         if not (0 < s.length_m < math.pi * r):
             raise ValueError(f"scoop.length_m = {s.length_m:g}: allowed is (0, π·dig.radius_m = {math.pi * r:g})")
-        return cls(r, float(s.width_m), float(s.length_m), float(s.thickness_m), min(max(float(s.side_edge_height_m), 0.0), r))
+        h_e = min(max(float(s.side_edge_height_m), SIDE_WALL_MIN_FRACTION * r), r)
+        return cls(r, float(s.width_m), float(s.length_m), float(s.thickness_m), h_e)
+
+    def __post_init__(self) -> None:
+        if not (self.radius > 0 and self.width > 0 and self.thickness > 0 and 0 < self.length < math.pi * self.radius):
+            raise ValueError(f"ScoopGeometry: need r, w, t > 0 and 0 < l < π r; got r={self.radius:g}, w={self.width:g}, t={self.thickness:g}, l={self.length:g}")
+        if not (0 <= self.edge_height <= self.radius):
+            raise ValueError(f"ScoopGeometry: edge_height = {self.edge_height:g}: allowed is [0, r = {self.radius:g}]")
 
     # --- angles and directions in frame S -------------------------------------------------
     @property

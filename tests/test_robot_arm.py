@@ -92,3 +92,8 @@ def test_check_flag_reports_stale(make_arm, tmp_path, capsys):
     out.write_text("stale")
     assert make_arm.main(["--check", "--out", str(out)]) == 1
     assert make_arm.main(["--check"]) == 0
+
+
+def test_viewer_scene_includes_the_arm():
+    m = mujoco.MjModel.from_xml_path(str(ROOT / "models" / "scene.xml"))
+    assert m.njnt == 6 and m.nmesh == 7 and m.nlight >= 1

@@ -13,8 +13,8 @@ then the lift D → E, straight up by ``dig.lift_m`` with the orientation at D k
 Default axis placement (``arm.axis_origin_m = []``): ``DEFAULT_AXIS_ORIGIN_M``
 rotated about world z by ``arm.axis_yaw_deg``, i.e. the same place in front of the
 arm in the dig direction. It was chosen by :func:`twin.trajectory.ik.search_axis_origin`
-(a grid over distance and height, in the plane of the UR5's parallel shoulder,
-elbow and wrist-1 axes, so the dig is a planar motion of those three joints),
+(a grid over distance and height below the base, in the plane of the UR5's parallel
+shoulder, elbow and wrist-1 axes, so the dig is a planar motion of those three joints),
 maximising the smallest singular value of the 6×6 Jacobian and the distance to
 joint limits over the whole arc and lift; ``tests/test_ik.py`` checks that it
 is reachable with the margins of :mod:`twin.trajectory.ik`.
@@ -29,11 +29,14 @@ import numpy as np
 
 from twin.scene import Scene, SceneError
 
-#: Default axis origin in the world for ``axis_yaw_deg = 0`` (m): 0.50 m in front of
+#: Default axis origin in the world for ``axis_yaw_deg = 0`` (m): 0.45 m in front of
 #: the base along the dig direction, 0.10915 m to the side (the UR5's shoulder-to-wrist
 #: lateral offset d4, so the dig axis lies in the plane of the arm's parallel joints)
-#: and 0.20 m below the base. Chosen by ``search_axis_origin`` (module docstring).
-DEFAULT_AXIS_ORIGIN_M: tuple[float, float, float] = (0.50, 0.10915, -0.20)
+#: and 0.25 m below the base (soil surface 0.32 m below the base for h0 = 0.07 m).
+#: Chosen by ``search_axis_origin`` over distance 0.35–0.65 m × height −0.35…−0.05 m with
+#: the composed twin.robot model: score 1.72 (σ_min ≥ 0.17, joint margin ≥ 0.86 rad);
+#: heights above the base scored a little higher but would put the soil above the arm's mount.
+DEFAULT_AXIS_ORIGIN_M: tuple[float, float, float] = (0.45, 0.10915, -0.25)
 
 STAGES: tuple[str, ...] = ("S-A", "A-B", "B-C", "C-D", "D-E")
 

@@ -250,7 +250,7 @@ def solve_arc(model: pin.Model, arc: Arc, lower: np.ndarray, upper: np.ndarray,
 
 def search_axis_origin(model: pin.Model, arc: Arc, lower: np.ndarray, upper: np.ndarray,
                        distances: np.ndarray = np.arange(0.30, 0.701, 0.05),
-                       heights: np.ndarray = np.arange(-0.40, 0.201, 0.05),
+                       heights: np.ndarray = np.arange(-0.35, -0.049, 0.05),
                        lateral: float = 0.10915) -> tuple[np.ndarray, float, list[tuple[float, float, float]]]:
     """Grid search of the axis origin (distance along x_A, height) maximising the dig's margins.
 

@@ -109,3 +109,10 @@ def test_mujoco_site_matches_pinocchio(plan):
             M = _fk(model, data, fid, plan.q[k])
             assert d.site_xpos[sid] == pytest.approx(M.translation, abs=1e-6)
             assert d.site_xmat[sid].reshape(3, 3) == pytest.approx(M.rotation, abs=1e-6)
+
+
+def test_singularity_failure_names_theta(monkeypatch):
+    """σ_min below the threshold fails with θ named (threshold raised above this arc's σ_min ≈ 0.17)."""
+    monkeypatch.setattr(ik, "SIGMA_MIN", 0.5)
+    with pytest.raises(RunError, match=r"θ = [0-9.]+°.*: the arm is singular \(smallest Jacobian singular value"):
+        plan_scene(load_scene(None))

@@ -169,6 +169,11 @@ def markdown(x: np.ndarray, base: Scene, sol) -> str:
         "  A–C (entry to emergence) with F7 excluded, as the seed says it excluded F7.",
         "- Mars shares differ from Earth's (the cohesion, adhesion and Bekker terms do not scale with g): the",
         "  seed reports its shares only at 1 g.",
+        "- The seed says the Earth–Mars gap is most evident near the peak. With these values the gap at the peak",
+        "  (about 0.6 N) is smaller than on the C–D plateau (about 1.5 N): the plateau is the retained soil's weight",
+        "  alone, which scales with g, while the digging force is dominated by g-insensitive terms (Bekker, c, c_a).",
+        "  Matching it would need a gravity-dependent share at the peak above what the 56/30/11 split allows.",
+        "- Under Mars gravity the resultant's peak moves to about 82.5°, outside ±5° of the deepest point.",
     ]
     return "\n".join(lines) + "\n"
 

@@ -47,7 +47,7 @@ def write_csv(path: str | Path, columns: Mapping[str, Sequence | np.ndarray], fm
             if c.dtype.kind == "f" and not np.all(np.isfinite(c)):
                 bad = int(np.flatnonzero(~np.isfinite(c))[0])
                 raise NonFiniteError(f"column {name} has a non-finite value at row {bad}")
-            text_cols.append([fmt % v for v in c] if c.dtype.kind == "f" else [str(int(v)) for v in c])
+            text_cols.append([fmt % v for v in c + 0.0] if c.dtype.kind == "f" else [str(int(v)) for v in c])
         elif c.dtype.kind == "b":
             text_cols.append(["1" if v else "0" for v in c])
         else:

@@ -83,7 +83,7 @@ class Wedge:
     F_ac: np.ndarray
     rho: np.ndarray
     P: np.ndarray
-    valid: np.ndarray
+    valid: np.ndarray  # no denominator floored and P ≥ 0: the equilibrium equations hold as written
 
 
 def _pressure(c: Contact, p: SoilParams, W, Fcax, Fcay, Fix, Fiy, rho):
@@ -102,35 +102,35 @@ def _pressure(c: Contact, p: SoilParams, W, Fcax, Fcay, Fix, Fiy, rho):
     num = (W + F_q + Fcay + Fiy) * np.sin(pr) + (Fcax + Fix) * np.cos(pr) + (F_c + F_ac) * np.cos(p.phi_rad)
     den = np.sin(beta + p.delta_rad + pr)
     P = num / floor_smooth(den, p.s_min)
-    valid = (den >= p.s_min) & (den_ac >= p.s_min)
-    return P, F_q, F_c, F_ac, valid
+    # A passive pressure pushes; where the equilibrium asks for a pull (adhesion outweighing the rest, as on
+    # a micrometre-deep dig) no wedge forms: P = 0, flagged invalid (design choice, continuous in θ).
+    valid = (den >= p.s_min) & (den_ac >= p.s_min) & (P >= 0.0)
+    return np.maximum(P, 0.0), F_q, F_c, F_ac, valid
 
 
 def _minimise_rho(c, p, W, Fcax, Fcay, Fix, Fiy) -> np.ndarray:
-    """ρ* = argmin_ρ P(ρ) over the valid window (seed: passive failure minimises P), per sample.
+    """ρ* = argmin_ρ P(ρ) over ρ ∈ [1°, 89°] (seed: passive failure minimises P), per sample.
 
-    A 2° grid over (1°, 89°) brackets the minimum; golden-section search refines it to ~1e-6 rad.
-    Samples with no valid ρ keep the default π/4 + φ/2.
+    The objective is P exactly as evaluated (floored denominators, P ≥ 0), which is continuous in (ρ, θ):
+    its minimum over a fixed interval is then continuous in θ even where the minimiser jumps between
+    local minima. A ρ* whose denominators are floored is flagged invalid like any other sample.
+    A 2° grid brackets the minimum; golden-section search refines it to ~1e-8 rad.
     """
     grid = np.radians(np.arange(1.0, 89.01, 2.0))
-    P, *_, valid = _pressure(c, p, W, Fcax, Fcay, Fix, Fiy, np.broadcast_to(grid, c.depth.shape + grid.shape))
-    P = np.where(valid, P, np.inf)
+
+    def f(x):
+        return _pressure(c, p, W, Fcax, Fcay, Fix, Fiy, x)[0]
+
+    P = f(np.broadcast_to(grid, c.depth.shape + grid.shape))
     k = np.argmin(P, axis=-1)
-    any_valid = np.isfinite(np.take_along_axis(P, k[..., None], -1)[..., 0])
     lo = grid[np.maximum(k - 1, 0)]
     hi = grid[np.minimum(k + 1, grid.size - 1)]
     g = 0.5 * (np.sqrt(5.0) - 1.0)
-
-    def f(x):
-        Px, *_, ok = _pressure(c, p, W, Fcax, Fcay, Fix, Fiy, x)
-        return np.where(ok, Px, np.inf)
-
     for _ in range(40):
         x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
         left = f(x1) < f(x2)
         hi, lo = np.where(left, x2, hi), np.where(left, lo, x1)
-    best = 0.5 * (lo + hi)
-    return np.where(any_valid, best, default_failure_angle(p))
+    return 0.5 * (lo + hi)
 
 
 def wedge(c: Contact, p: SoilParams, shear: WallShear | None) -> Wedge:

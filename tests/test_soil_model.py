@@ -1,0 +1,183 @@
+"""The whole model (spec §5, §7): the seed's qualitative results and numerical stability at the extremes
+of Table 1's parameter box."""
+
+import itertools
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from twin.scene import Scene, load_scene
+from twin.soil import SoilParams, evaluate, evaluate_scene
+from twin.soil import model as soil_model
+
+EARTH = load_scene("scenes/paper-earth.toml")
+MARS = load_scene("scenes/paper-mars.toml")
+THETA = np.radians(np.arange(0.0, 180.0001, 0.25))
+
+
+def test_paper_scene_defaults_equal_the_empty_scene():
+    assert EARTH.to_dict() == Scene().to_dict()
+
+
+def test_single_peak_near_deepest_point():
+    sf = evaluate_scene(EARTH, THETA)
+    F = sf.magnitude
+    dig = (sf.contact.stage == 1) | (sf.contact.stage == 2)
+    peak = np.degrees(THETA[np.argmax(np.where(dig, F, -1))])
+    assert abs(peak - 90.0) <= 5.0
+    rising = np.degrees(THETA) < peak
+    assert np.all(np.diff(F[dig & rising]) >= -1e-12)          # rises over A → peak
+    falling = dig & ~rising
+    assert np.all(np.diff(F[falling]) <= 1e-12)                # falls over peak → C
+
+
+def test_weight_rises_then_constant():
+    sf = evaluate_scene(EARTH, THETA)
+    W = sf.W
+    assert np.all(np.diff(W) >= -1e-15)
+    after = sf.contact.stage == 3
+    assert np.ptp(W[after]) < 1e-12 and W[after][0] > 0
+
+
+def test_f7_dominant_after_emergence():
+    sf = evaluate_scene(EARTH, THETA)
+    mag = np.hypot(sf.f[..., 0], sf.f[..., 1])
+    late = np.degrees(THETA) > np.degrees(np.pi / 2 + sf.contact.beta_surf[0]) + EARTH.model.exit_blend_deg
+    assert np.all(np.argmax(mag[late], axis=1) == 6)
+    dig = sf.contact.stage == 1
+    assert mag[dig, 6].max() == 0.0  # F7 small (here nil) while digging
+
+
+def test_mars_below_earth_everywhere_and_not_in_proportion_to_g():
+    sf = evaluate_scene(EARTH, THETA)
+    e = sf.magnitude
+    m = evaluate_scene(MARS, THETA).magnitude
+    on = e > 1e-9
+    assert np.all(m[on] < e[on])
+    g_ratio = 3.71 / 9.81
+    dig = (sf.contact.stage == 1) | (sf.contact.stage == 2)
+    ratio = m[dig] / e[dig]
+    # cohesion, adhesion and Bekker terms do not scale with g: the ratio is far from g's and not constant
+    assert np.ptp(ratio) > 0.3
+    assert m[np.argmax(e)] / e.max() > g_ratio + 0.2
+    assert m[-1] / e[-1] == pytest.approx(g_ratio, rel=1e-12)  # only the retained soil's weight is left at D
+
+
+def test_deeper_dig_raises_peak_and_plateau():
+    shallow = evaluate_scene(EARTH.replace(dig={"axis_height_m": 0.08}), THETA).magnitude
+    deep = evaluate_scene(EARTH.replace(dig={"axis_height_m": 0.06}), THETA).magnitude
+    assert deep.max() > 1.5 * shallow.max()
+    assert deep[-1] > 1.5 * shallow[-1]
+
+
+def test_unlisted_components_are_not_computed(monkeypatch):
+    calls = []
+    real = soil_model.wall_shear
+    monkeypatch.setattr(soil_model, "wall_shear", lambda *a: calls.append(a[2]) or real(*a))
+    sf = evaluate_scene(EARTH.replace(model={"components": ["F5", "F7"]}), THETA)
+    assert calls == [] and sf.wedge is None and sf.computed == ("F5", "F7")
+    assert np.all(sf.f[:, [0, 1, 2, 3, 5]] == 0)
+    full = evaluate_scene(EARTH, THETA)
+    assert np.array_equal(sf.f[:, 4], full.f[:, 4]) and np.array_equal(sf.f[:, 6], full.f[:, 6])
+    calls.clear()
+    evaluate_scene(EARTH, THETA)
+    assert sorted(calls) == [EARTH.dig.radius_m, EARTH.dig.radius_m + EARTH.scoop.thickness_m]
+
+
+def test_moment_is_sum_of_component_moments_and_resists():
+    sf = evaluate_scene(EARTH, THETA)
+    assert np.allclose(sf.M, sf.Mk.sum(1))
+    assert np.all(sf.Mk >= -1e-12)
+
+
+# ---- numerical stability at the extremes ---------------------------------------------------------
+
+BOX = {  # Table 1's ranges (seed)
+    "c_pa": (0.0, 3500.0), "phi_rad": (np.radians(20), np.radians(50)), "gamma_kg_m3": (1000.0, 3000.0),
+    "delta_rad": (0.0, np.radians(50)), "ca_pa": (0.0, 5000.0), "h0_m": (0.04, 0.1),
+    "omega_rad_s": (np.radians(1), np.radians(10)), "q_kg_m2": (0.0, 100.0),
+}
+P0 = SoilParams.from_scene(EARTH)
+
+
+def max_jump(p, theta, skips=()):
+    """Largest change of any force between neighbouring samples, ignoring intervals that touch ``skips``."""
+    sf = evaluate(p, theta)
+    jumps = np.abs(np.diff(sf.f, axis=0)).max(axis=(1, 2))
+    outside = np.ones(jumps.shape, bool)
+    for lo, hi in skips:
+        outside &= (theta[1:] < lo) | (theta[:-1] > hi)
+    return np.max(jumps, where=outside, initial=0.0), sf
+
+
+def check_stable(p):
+    """Finite everywhere; no jump that does not shrink with the step; flag false exactly where floored.
+
+    Every term is continuous in θ with a bounded slope (dⁿ with n ≥ 1, the C¹ floor, the smoothstep, λ),
+    so the largest change between neighbouring samples must shrink at least in proportion to the step once
+    the step resolves the contact; a discontinuity would keep it constant. We compare steps 4× apart over
+    the arc (0.1° and 0.025°) and, separately, over the two windows where the soil is touched (the tip's,
+    from A to where the outer bottom leaves the soil, and the tail's, l/r later), each with 400 and 1600 intervals so that even a micrometre-deep dig is
+    resolved. We allow 0.5 (proportional shrinking gives 0.25), plus 1 nN below which nothing is physical.
+    """
+    full = np.radians(np.arange(0.0, 180.0 + 1e-9, 0.1)), np.radians(np.arange(0.0, 180.0 + 1e-9, 0.025))
+    bs = np.arccos(min(p.h0_m / p.r_m, 1.0))
+    # the outer-bottom contact [β_s, β_oc] outlasts the tip's emergence until β = −β_surf (1 + k_oc)/(1 − k_oc)
+    ext = (1 + p.k_oc) / max(1 - p.k_oc, 1e-3)
+    windows = [(max(0.0, np.pi / 2 - 1.1 * bs), min(np.pi, np.pi / 2 + 1.1 * bs * ext)),
+               (np.pi / 2 + p.l_m / p.r_m - 1.1 * bs, min(np.pi, np.pi / 2 + p.l_m / p.r_m + 1.1 * bs))]
+    grids = [(full, windows)] + [((np.linspace(lo, hi, 401), np.linspace(lo, hi, 1601)), ()) for lo, hi in windows]
+    for (coarse, fine), skips in grids:
+        j_coarse, sf_c = max_jump(p, coarse, skips)
+        j_fine, _ = max_jump(p, fine, skips)
+        assert np.all(np.isfinite(sf_c.f)) and np.all(np.isfinite(sf_c.Mk)) and np.all(np.isfinite(sf_c.P))
+        assert j_fine <= 0.5 * j_coarse + 1e-9, (j_fine, j_coarse)
+    sf = evaluate(p, full[0])
+    c, wg = sf.contact, sf.wedge
+    den = np.sin(c.beta + p.delta_rad + p.phi_rad + wg.rho)
+    den_ac = np.sin(c.beta + wg.rho)
+    floored = (den < p.s_min) | (den_ac < p.s_min)
+    assert not np.any(wg.valid & floored)                      # a floored denominator is never valid
+    assert np.all(wg.valid | floored | (wg.P == 0))            # invalid only where floored or P clipped at 0
+    assert np.all(wg.P >= 0)
+    return sf
+
+
+@pytest.mark.parametrize("corner", list(itertools.product((0, 1), repeat=len(BOX))))
+def test_every_corner_of_table1_is_stable(corner):
+    p = replace(P0, **{k: BOX[k][i] for k, i in zip(BOX, corner)})
+    check_stable(p)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.tuples(*[st.floats(0, 1) for _ in BOX]), st.sampled_from(["default", "minimize"]))
+def test_random_points_of_table1_are_stable(u, rho_mode):
+    p = replace(P0, minimize_rho=rho_mode == "minimize",
+                **{k: lo + x * (hi - lo) for (k, (lo, hi)), x in zip(BOX.items(), u)})
+    check_stable(p)
+
+
+def test_inertia_denominator_vanishing_inside_the_soil_is_floored_and_flagged():
+    """h0 = 0.04 m, φ = 20°: ρ = 55° < β_surf = 66.4°, so sin(β + ρ) vanishes inside the soil (spec §3)."""
+    p = replace(P0, h0_m=0.04, phi_rad=np.radians(20), omega_rad_s=np.radians(10))
+    sf = check_stable(p)
+    c, wg = sf.contact, sf.wedge
+    zero = np.abs(np.sin(c.beta + wg.rho)) < p.s_min
+    assert np.any(zero & (c.depth > 0))
+    assert not np.any(wg.valid[zero])
+
+
+def test_no_contact_gives_all_zero():
+    for h0 in (0.1, 0.2):
+        sf = evaluate(replace(P0, h0_m=h0), THETA)
+        assert np.all(sf.f == 0) and np.all(sf.Mk == 0) and np.all(sf.W == 0)
+
+
+def test_vanishing_depth_is_finite_and_vanishes():
+    """d_max = r − h0 → 0: every force stays finite, continuous, and goes to zero with the depth."""
+    peaks = [check_stable(replace(P0, h0_m=P0.r_m - eps)).magnitude.max() for eps in (1e-3, 1e-6, 1e-9, 1e-12)]
+    assert all(b < 0.1 * a for a, b in zip(peaks, peaks[1:])), peaks
+    assert peaks[-1] < 1e-6

@@ -1,0 +1,125 @@
+"""Wedge sub-forces and passive earth pressure (spec §3–4): closed forms against adaptive quadrature,
+P against both equilibrium equations, the denominator floor and the minimised failure angle."""
+
+import numpy as np
+import pytest
+from scipy.integrate import dblquad, quad
+
+from twin.scene import Scene
+from twin.soil.geometry import contact
+from twin.soil.params import SoilParams
+from twin.soil.wedge import adhesion, default_failure_angle, floor_smooth, soil_weight, wall_shear, wedge
+
+P0 = SoilParams.from_scene(Scene())
+THETA = np.radians(np.array([50.0, 70.0, 90.0, 110.0, 130.0, 150.0, 175.0]))
+
+
+def params(**kw):
+    from dataclasses import replace
+    return replace(P0, **kw)
+
+
+def test_soil_weight_closed_form_matches_quad():
+    c = contact(THETA, P0.r_m, P0.h0_m, P0.l_m)
+    W = soil_weight(c, P0)
+    k = P0.gamma_kg_m3 * P0.g_m_s2 * P0.w_m * P0.r_m
+    for i in range(THETA.size):
+        ref = k * quad(lambda b: P0.r_m * np.cos(b) - P0.h0_m, c.beta_s[i], c.beta_e[i], epsabs=0, epsrel=1e-13)[0]
+        assert W[i] == pytest.approx(ref, rel=1e-9, abs=1e-15)
+
+
+def test_adhesion_closed_form_matches_quad():
+    c = contact(THETA, P0.r_m, P0.h0_m, P0.l_m)
+    fx, fz = adhesion(c, P0)
+    k = P0.ca_pa * P0.w_m * P0.r_m
+    for i in range(THETA.size):
+        rx = k * quad(np.cos, c.beta_s[i], c.beta_e[i], epsabs=0, epsrel=1e-13)[0]
+        rz = k * quad(np.sin, c.beta_s[i], c.beta_e[i], epsabs=0, epsrel=1e-12)[0]
+        assert fx[i] == pytest.approx(rx, rel=1e-9, abs=1e-15)
+        assert fz[i] == pytest.approx(rz, rel=1e-9, abs=1e-15)
+
+
+def _wall_ref(c, p, i, r_outer):
+    """F_i by scipy dblquad of the seed's integrand (spec §3)."""
+    ks = p.K0 * p.gamma_kg_m3 * p.g_m_s2 * np.tan(p.delta_rad)
+    b, h0 = c.beta[i], c.h0[i]
+
+    def tau(rho, a):
+        return (p.ca_pa + ks * (rho * np.cos(a) - h0)) * (1 - np.exp(-rho * (a - b) / p.ka_m))
+
+    lo, hi = c.beta_i1[i], c.beta_i2[i]
+    opts = dict(epsabs=0, epsrel=1e-12)
+    x = dblquad(lambda rho, a: tau(rho, a) * rho * np.cos(a), lo, hi, lambda a: h0 / np.cos(a), r_outer, **opts)[0]
+    z = dblquad(lambda rho, a: tau(rho, a) * rho * np.sin(a), lo, hi, lambda a: h0 / np.cos(a), r_outer, **opts)[0]
+    m = dblquad(lambda rho, a: tau(rho, a) * rho ** 2, lo, hi, lambda a: h0 / np.cos(a), r_outer, **opts)[0]
+    return 2 * x, 2 * z, 2 * m
+
+
+@pytest.mark.parametrize("r_outer_extra", [0.0, 1.0])
+def test_wall_shear_converges_to_dblquad(r_outer_extra):
+    th = np.radians(np.array([60.0, 90.0, 120.0, 140.0]))
+    c = contact(th, P0.r_m, P0.h0_m, P0.l_m)
+    r_outer = P0.r_m + r_outer_extra * P0.t_m
+    refs = [_wall_ref(c, P0, i, r_outer) for i in range(th.size)]
+    errs = []
+    for n in (2, 4, 8, 16, 32):
+        s = wall_shear(c, params(nodes=n), r_outer)
+        errs.append(max(abs(getattr(s, k)[i] - refs[i][j]) / abs(refs[i][j])
+                        for i in range(th.size) for j, k in enumerate("xzm")))
+    assert errs[-1] < 1e-9, errs
+    assert all(b <= a * 1.01 or b < 1e-12 for a, b in zip(errs, errs[1:])), errs  # error falls with the order
+
+
+def test_floor_is_c1_lower_bound_untouched_above_s_min():
+    s = 0.1
+    x = np.linspace(-1, 1, 200001)
+    y = floor_smooth(x, s)
+    assert np.all(y >= s / 2) and np.all(y >= np.minimum(x, s) - 1e-15)
+    assert np.array_equal(y[x >= s], x[x >= s])
+    dy = np.diff(y) / np.diff(x)
+    assert np.max(np.abs(np.diff(dy))) < 1e-3  # no kink: the slope moves by O(step) only
+
+
+def test_pressure_satisfies_both_equilibrium_equations():
+    """Restore F_s from the horizontal equation; the vertical one must then hold (seed §3.2, spec §4)."""
+    th = np.radians(np.linspace(45, 179, 269))
+    for p in (P0, params(c_pa=3500.0, ca_pa=5000.0, q_kg_m2=100.0, omega_rad_s=np.radians(10)),
+              params(phi_rad=np.radians(20), delta_rad=0.0, h0_m=0.04)):
+        c = contact(th, p.r_m, p.h0_m, p.l_m)
+        wg = wedge(c, p, wall_shear(c, p, p.r_m))
+        b, d, phi, rho = c.beta, p.delta_rad, p.phi_rad, wg.rho
+        C = wg.F_ac + wg.F_c
+        Fs = (wg.P * np.sin(b + d) - wg.F_cax - wg.F_ix - C * np.cos(rho)) / np.sin(phi + rho)
+        H = wg.F_cax + wg.F_ix + Fs * np.cos(phi) * np.sin(rho) + (Fs * np.sin(phi) + C) * np.cos(rho)
+        V = wg.W + wg.F_q + wg.F_cay + wg.F_iy - Fs * np.cos(phi) * np.cos(rho) + (Fs * np.sin(phi) + C) * np.sin(rho)
+        ok = wg.valid
+        assert ok.sum() > 50
+        scale = np.abs(wg.P[ok]) + np.abs(wg.W[ok]) + 1e-12
+        assert np.max(np.abs(wg.P[ok] * np.sin(b + d)[ok] - H[ok]) / scale) < 1e-9
+        assert np.max(np.abs(wg.P[ok] * np.cos(b + d)[ok] - V[ok]) / scale) < 1e-9
+        # where flagged invalid, a denominator really was floored
+        den = np.sin(b + d + phi + rho)
+        assert np.all((den < p.s_min) | (np.sin(b + rho) < p.s_min) | (wg.P == 0) | ok)
+        assert np.all(np.isfinite(wg.P))
+
+
+def test_minimised_failure_angle_is_a_minimum():
+    th = np.radians(np.linspace(50, 130, 41))
+    c = contact(th, P0.r_m, P0.h0_m, P0.l_m)
+    sh = wall_shear(c, P0, P0.r_m)
+    star = wedge(c, params(minimize_rho=True), sh)
+    ref = wedge(c, P0, sh)
+    ok = star.valid & ref.valid
+    assert ok.sum() > 20
+    assert np.all((star.rho >= np.radians(1.0) - 1e-12) & (star.rho <= np.radians(89.0) + 1e-12))
+    assert np.all(star.P <= ref.P * (1 + 1e-12) + 1e-15)
+    for eps in (-1e-3, 1e-3):
+        from twin.soil.wedge import _pressure
+        P_eps, *_, v = _pressure(c, P0, star.W, star.F_cax, star.F_cay, star.F_ix, star.F_iy, star.rho + eps)
+        inside = (star.rho + eps > np.radians(1.0)) & (star.rho + eps < np.radians(89.0))  # the search window
+        good = inside
+        assert np.all(P_eps[good] >= star.P[good] * (1 - 1e-9))
+
+
+def test_default_failure_angle():
+    assert default_failure_angle(P0) == pytest.approx(np.pi / 4 + np.radians(41) / 2)

@@ -35,7 +35,16 @@ from twin.robot.sensor import (
 )
 from twin.scene import Scene
 
-ARM_XML = Path(__file__).resolve().parents[2] / "models" / "ur5_arm.xml"
+def models_dir() -> Path:
+    """Where models/ is: inside an installed wheel it ships as the package ``twin.models`` (pyproject.toml);
+    in a source checkout (editable install) it is the top-level ``models/`` beside ``twin/``."""
+    here = Path(__file__).resolve()
+    source = here.parents[2] / "models"
+    return source if (source / "ur5_arm.xml").is_file() else here.parents[1] / "models"
+
+
+#: The generated arm (scripts/make_arm.py).
+ARM_XML = models_dir() / "ur5_arm.xml"
 SCOOP_AXIS, SCOOP_TIP, SCOOP_COM, FT_SITE = "scoop_axis", "scoop_tip", "scoop_com", "ft_site"
 SCOOP_BODY = "scoop"
 SENSOR_BODY = "ft_sensor"

@@ -1,0 +1,1 @@
+"""The closed-loop twin: MuJoCo + soil wrench + controller (issue 5)."""

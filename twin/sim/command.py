@@ -1,0 +1,143 @@
+"""`twin run SCENE --out DIR` (interfaces.md, "Command line"; issue 5).
+
+Runs :func:`twin.sim.loop.simulate`; only after a successful loop writes, each file atomically:
+``ft.csv``, ``joints.csv``, ``soil.csv``, ``summary.json``, ``ft.png``, ``torques.png`` and
+``run.rrd`` (unless ``rerun=False``). A failed run raises RunError and writes nothing.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from twin import robot
+from twin.outputs.columns import force_columns
+from twin.outputs.files import write_csv, write_json
+from twin.scene import Scene
+from twin.sim.loop import LoopResult, simulate
+from twin.soil import SoilParams, evaluate
+
+
+def stage_per_step(res: LoopResult) -> np.ndarray:
+    return np.asarray(res.plan.stage).astype(str)
+
+
+def tracking(res: LoopResult) -> dict:
+    """Joint and scoop-axis tracking errors against the plan."""
+    e = res.q - res.plan.q
+    m = res.model
+    d = mujoco.MjData(m)
+    sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, robot.SCOOP_AXIS)
+    step = max(1, len(res.t) // 4000)
+    err = []
+    for k in range(0, len(res.t), step):
+        d.qpos[:] = res.q[k]
+        mujoco.mj_kinematics(m, d)
+        p_act = d.site_xpos[sid].copy()
+        d.qpos[:] = res.plan.q[k]
+        mujoco.mj_kinematics(m, d)
+        err.append(float(np.linalg.norm(p_act - d.site_xpos[sid])))
+    return {"max_joint_error_rad": float(np.abs(e).max()),
+            "rms_joint_error_rad": float(np.sqrt((e**2).mean())),
+            "max_joint_error_per_joint_rad": np.abs(e).max(axis=0),
+            "max_axis_position_error_m": max(err),
+            "axis_error_sample_every_steps": step}
+
+
+def soil_columns(res: LoopResult) -> tuple[dict, object]:
+    """soil.csv: t_s, theta_deg and the `twin forces` columns at the actual pose, at evaluated steps,
+    plus the wrench actually applied (differs from the model columns only in table mode)."""
+    params = SoilParams.from_scene(res.scene)
+    k = np.flatnonzero(res.evaluated)
+    sf = evaluate(params, res.soil[k, 0], res.soil[k, 1])
+    cols = {"t_s": res.t[k]}
+    fc = force_columns(sf)
+    cols["theta_deg"] = fc.pop("theta_deg")
+    cols.update(fc)
+    stage = stage_per_step(res)[k]
+    cols["stage"] = np.where(stage == "D-E", "D-E", cols["stage"])
+    cols["h0_m"] = res.soil[k, 1]
+    cols["applied_Fx_N"], cols["applied_Fz_N"], cols["applied_M_Nm"] = res.soil[k, 2], res.soil[k, 3], res.soil[k, 4]
+    return cols, sf
+
+
+def summarize(res: LoopResult, wall_time_s: float, sf) -> dict:
+    scene, plan = res.scene, res.plan
+    theta_deg = np.degrees(res.soil[:, 0])
+    absT = np.abs(res.tau)
+    ipk = absT.argmax(axis=0)
+    fmag = np.linalg.norm(res.ft[:, :3], axis=1)
+    tmag = np.linalg.norm(res.ft[:, 3:], axis=1)
+    smag = np.hypot(res.soil[:, 2], res.soil[:, 3])
+    sat = res.controller.saturation_counts(res.tau_cmd)
+    gamma_g = scene.soil.density_kg_m3 * scene.world.gravity_m_s2
+    W_end = float(sf.W[-1])
+    warnings = []
+    if sat.any():
+        warnings.append(f"torque saturation on joints {[robot.JOINT_NAMES[j] for j in np.flatnonzero(sat)]}: {sat.tolist()} steps")
+    if res.table_clamped:
+        warnings.append(f"soil table lookups clamped to the grid edge at {res.table_clamped} steps")
+    tr = tracking(res)
+    sim_time = float(len(res.t) * res.model.opt.timestep)
+    return {
+        "scene": scene.name, "scene_sha256": scene.source_sha256,
+        "steps": int(len(res.t)), "timestep_s": float(res.model.opt.timestep),
+        "simulated_time_s": sim_time,
+        "integrator": scene.sim.integrator, "soil_mode": scene.sim.soil_mode,
+        "soil_every_steps": int(scene.sim.soil_every_steps),
+        "soil_evaluations": int(res.evaluated.sum()) if scene.sim.soil_mode != "open_loop" else 0,
+        "gravity_m_s2": float(scene.world.gravity_m_s2),
+        "mujoco_gravity_m_s2": res.model.opt.gravity.tolist(),
+        "wall_time_s": float(wall_time_s), "loop_wall_time_s": float(res.loop_wall_time_s),
+        "loop_us_per_step": float(res.loop_wall_time_s / len(res.t) * 1e6),
+        "real_time_factor": sim_time / float(res.loop_wall_time_s),
+        "peak_abs_tau_Nm": absT.max(axis=0), "peak_tau_time_s": res.t[ipk], "peak_tau_theta_deg": theta_deg[ipk],
+        "torque_limits_Nm": res.controller.limit, "saturation_steps": sat,
+        "peak_ft_force_N": float(fmag.max()), "peak_ft_force_time_s": float(res.t[fmag.argmax()]),
+        "peak_ft_torque_Nm": float(tmag.max()),
+        "peak_soil_force_N": float(smag.max()), "peak_soil_force_theta_deg": float(theta_deg[smag.argmax()]),
+        "peak_soil_moment_Nm": float(np.abs(res.soil[:, 4]).max()),
+        "retained_soil_weight_N": W_end,
+        "collected_volume_m3": W_end / gamma_g,
+        "tracking": tr,
+        "max_joint_error_rad": tr["max_joint_error_rad"], "rms_joint_error_rad": tr["rms_joint_error_rad"],
+        "max_axis_position_error_m": tr["max_axis_position_error_m"],
+        "stage_times_s": plan.stage_times,
+        "warnings": warnings,
+        "axis_origin_m": np.asarray(plan.arc.axis_origin, dtype=float),
+        "arc_frame_R": np.asarray(plan.arc.R_A, dtype=float),
+        "axis_height_m": float(plan.arc.h0),
+        "kp_nm_rad": res.controller.kp, "kd_nms_rad": res.controller.kd,
+    }
+
+
+def run_command(scene: Scene, out_dir: Path, *, progress: bool = True, rerun: bool = True) -> dict:
+    """The whole `twin run`; returns the summary."""
+    t0 = time.perf_counter()
+    res = simulate(scene, progress=progress)
+    cols, sf = soil_columns(res)
+    summary = summarize(res, 0.0, sf)
+    out_dir = Path(out_dir)
+    stage = stage_per_step(res)
+    ft_cols = {"t_s": res.t, **{n: res.ft[:, i] for i, n in enumerate(("Fx_N", "Fy_N", "Fz_N", "Tx_Nm", "Ty_Nm", "Tz_Nm"))}}
+    jcols = {"t_s": res.t}
+    for p, a in (("q", res.q), ("qd", res.qd), ("tau", res.tau)):
+        for i in range(6):
+            jcols[f"{p}{i + 1}"] = a[:, i]
+    from twin.outputs import run_plots
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_csv(out_dir / "ft.csv", ft_cols)
+    write_csv(out_dir / "joints.csv", jcols)
+    write_csv(out_dir / "soil.csv", cols)
+    run_plots.plot_ft(res, stage, out_dir / "ft.png")
+    run_plots.plot_torques(res, stage, out_dir / "torques.png")
+    if rerun:
+        from twin.outputs import rerun_log
+        rerun_log.write_rrd(res, stage, out_dir / "run.rrd")
+    summary["wall_time_s"] = time.perf_counter() - t0
+    write_json(out_dir / "summary.json", summary)
+    return summary

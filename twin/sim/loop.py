@@ -1,0 +1,258 @@
+"""The closed-loop twin's simulation loop (issue 5).
+
+Per step k (t_k = k·dt): ``mj_step1`` (kinematics, sensors of position/velocity stage);
+the soil wrench from the scoop's actual pose (:mod:`twin.sim.wrench`) written to
+``xfrc_applied[scoop]`` at its COM; the controller (:mod:`twin.sim.controller`) into
+``data.ctrl``; ``mj_step2`` (acceleration, acc-stage sensors = the F/T reading at t_k, then
+integration). The log row k holds q, q̇ at t_k, the applied torque, q̈ = ``data.qacc`` and the
+F/T reading of the same step, so ``rnea(q, q̇, q̈, fext) = τ`` holds row by row.
+
+``scene.sim.soil_mode``:
+  * ``closed_loop`` — the full soil model every ``soil_every_steps`` steps (wrench held between);
+  * ``table`` — a (θ, h0) grid built once, bilinear lookup per evaluation;
+  * ``open_loop`` — the soil of the *planned* θ and h0, precomputed for all steps with the
+    planned kinematics (no soil work in the loop).
+During the lift D–E the soil still acts at the actual θ with h0 frozen at its value at D: the
+retained soil's weight (F7) rides along (the model's W depends on h0, and would vanish
+if the raised axis height were used).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from twin import robot
+from twin.scene import Scene
+from twin.sim import faults as F
+from twin.sim import wrench as W
+from twin.sim.controller import Controller
+from twin.soil import SoilParams, evaluate
+
+_INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+
+
+@dataclass(eq=False)
+class LoopResult:
+    """Everything the loop logged (row k = step k) plus what it ran with."""
+
+    scene: Scene
+    plan: object
+    model: mujoco.MjModel
+    controller: Controller
+    t: np.ndarray          # (N,)
+    q: np.ndarray          # (N, 6)
+    qd: np.ndarray
+    qacc: np.ndarray
+    tau_cmd: np.ndarray    # (N, 6) the law before clipping
+    tau: np.ndarray        # (N, 6) applied: data.actuator_force (gear 1), clipped at ±TORQUE_LIMITS_NM
+    ft: np.ndarray         # (N, 6) read_ft sign: wrench of the scoop on the sensor, ft_site frame
+    soil: np.ndarray       # (N, 5): θ (rad), h0 used (m), Fx, Fz, M applied (frame A, at the axis)
+    evaluated: np.ndarray  # (N,) bool: soil evaluated at this step (else held)
+    xfrc: np.ndarray       # (N, 6) applied xfrc_applied of the scoop (world, about the COM)
+    loop_wall_time_s: float
+    timings: dict = field(default_factory=dict)
+    table_clamped: int = 0
+
+
+def prepare(scene: Scene, plan=None):
+    """Plan, MuJoCo model (scene integrator, no auto-reset), Pinocchio model, controller."""
+    from twin.trajectory import plan_scene
+
+    if plan is None:
+        plan = plan_scene(scene)
+    model = robot.build_mj_model(scene)
+    model.opt.integrator = int(_INTEGRATORS[scene.sim.integrator])
+    model.opt.timestep = float(scene.sim.timestep_s)
+    F.arm_for_faults(model)
+    pin_model = robot.build_pin_model(scene)
+    ctrl = Controller.for_plan(scene, plan, pin_model)
+    ctrl.configure(model)
+    return plan, model, pin_model, ctrl
+
+
+def _planned_wrench(model, plan, params, R_A, h0) -> tuple[np.ndarray, np.ndarray]:
+    """open_loop: (soil rows θ,h0,Fx,Fz,M ; xfrc rows) from the planned θ and planned kinematics."""
+    n = plan.q.shape[0]
+    sf = evaluate(params, plan.theta, np.full(n, h0))
+    Fa, M = sf.F, sf.M
+    d = mujoco.MjData(model)
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, robot.SCOOP_AXIS)
+    bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, robot.SCOOP_BODY)
+    p_axis = np.empty((n, 3))
+    p_com = np.empty((n, 3))
+    for k in range(n):
+        d.qpos[:] = plan.q[k]
+        mujoco.mj_kinematics(model, d)
+        p_axis[k] = d.site_xpos[sid]
+        p_com[k] = d.xipos[bid]
+    Fw = Fa[:, :1] * R_A[:, 0] + Fa[:, 1:2] * R_A[:, 2]
+    Tw = M[:, None] * R_A[:, 1] + np.cross(p_axis - p_com, Fw)
+    soil = np.column_stack([plan.theta, np.full(n, h0), Fa[:, 0], Fa[:, 1], M])
+    return soil, np.ascontiguousarray(np.hstack([Fw, Tw]))
+
+
+def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = False,
+             prepared=None) -> LoopResult:
+    """Run the twin over the whole plan. ``ideal``: q, q̇ set to the plan before every step
+    (perfect tracking; tests). Raises RunError (via :mod:`twin.sim.faults`) on a non-finite
+    soil wrench or a MuJoCo bad-state warning, naming the step and θ."""
+    t_prep = time.perf_counter()
+    plan, model, _pin, ctrl = prepared if prepared is not None else prepare(scene, plan)
+    params = SoilParams.from_scene(scene)
+    arc = plan.arc
+    R_A = np.asarray(arc.R_A, dtype=float)
+    origin = np.asarray(arc.axis_origin, dtype=float)
+    h0 = float(arc.h0)
+    mode = scene.sim.soil_mode
+    every = int(scene.sim.soil_every_steps)
+    n = plan.q.shape[0]
+    dt = float(model.opt.timestep)
+    k_D = int(np.searchsorted(plan.t, plan.timing.t_D - 1e-12))  # first lift sample
+
+    table = None
+    if mode == "table":
+        table = W.SoilTable(params, -math.radians(1.0), max(float(arc.theta3), math.pi) + math.radians(1.0), h0)
+        point = table.lookup
+    else:
+        point = lambda th, hh, _p=params, _f=W.soil_point: _f(_p, th, hh)  # noqa: E731 (late-bound for tests)
+    planned = _planned_wrench(model, plan, params, R_A, h0) if mode == "open_loop" else None
+    t_prep = time.perf_counter() - t_prep
+
+    d = mujoco.MjData(model)
+    d.qpos[:] = plan.q[0]
+    d.qvel[:] = plan.qd[0]
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, robot.SCOOP_AXIS)
+    bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, robot.SCOOP_BODY)
+
+    # logs, preallocated; lists of row views so a step indexes a list, not an array
+    q_log, qd_log, qa_log = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
+    tc_log, ft_log = np.empty((n, 6)), np.empty((n, 6))
+    soil_log = np.zeros((n, 5))
+    xf_log = np.zeros((n, 6))
+    evaluated = np.zeros(n, dtype=bool)
+    q_rows, qd_rows, qa_rows, tc_rows, ft_rows = (list(a) for a in (q_log, qd_log, qa_log, tc_log, ft_log))
+    base_rows = list(ctrl.base)
+    pq_rows, pqd_rows = list(plan.q), list(plan.qd)
+    qpos, qvel, qacc, dctrl, sens, act = d.qpos, d.qvel, d.qacc, d.ctrl, d.sensordata, d.actuator_force
+    sxmat, sxpos, xipos = d.site_xmat[sid], d.site_xpos[sid], d.xipos[bid]
+    xf = d.xfrc_applied[bid]
+    tmp = np.empty(6)
+    nkp, kd = -ctrl.kp, ctrl.kd
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = R_A.tolist()
+    o0, o1, o2 = origin.tolist()
+    warn = F.warning_stats(d)
+    w0, w1, w2, w3 = warn
+    step1, step2, isfinite, atan2 = mujoco.mj_step1, mujoco.mj_step2, math.isfinite, math.atan2
+    half_pi, two_pi = math.pi / 2, 2 * math.pi
+    open_loop = planned is not None
+    if open_loop:
+        soil_log[:] = planned[0]
+        xf_log[:] = planned[1]
+        evaluated[:] = True
+        xf_rows = list(planned[1])
+    h_D = None
+
+    bar = None
+    if progress and sys.stderr.isatty():
+        from tqdm import tqdm
+        bar = tqdm(total=n, unit="step", file=sys.stderr, desc=f"twin run {scene.name}", mininterval=0.5)
+    chunk = 2000
+    t_loop = time.perf_counter()
+    th = float(plan.theta[0])
+    for k0 in range(0, n, chunk):
+        for k in range(k0, min(k0 + chunk, n)):
+            if ideal:
+                qpos[:] = pq_rows[k]
+                qvel[:] = pqd_rows[k]
+            step1(model, d)
+            q_rows[k][:] = qpos
+            qd_rows[k][:] = qvel
+            if open_loop:
+                xf[:] = xf_rows[k]
+            elif k % every == 0:
+                R = sxmat.tolist()
+                p = sxpos.tolist()
+                th = atan2(-(a00 * R[2] + a10 * R[5] + a20 * R[8]), a00 * R[0] + a10 * R[3] + a20 * R[6])
+                if th < -half_pi:
+                    th += two_pi
+                hh = h0 + a02 * (p[0] - o0) + a12 * (p[1] - o1) + a22 * (p[2] - o2)
+                if k >= k_D:
+                    if h_D is None:
+                        h_D = float(soil_log[k - 1, 1]) if k > 0 else hh
+                    hh = h_D
+                fx, fz, mm = point(th, hh)
+                if not isfinite(fx + fz + mm):
+                    raise F.fault(k, k * dt, th, f"soil wrench is not finite (Fx={fx}, Fz={fz}, M={mm})")
+                wx = fx * a00 + fz * a02
+                wy = fx * a10 + fz * a12
+                wz = fx * a20 + fz * a22
+                c = xipos.tolist()
+                dx, dy, dz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+                xf[0] = wx
+                xf[1] = wy
+                xf[2] = wz
+                xf[3] = mm * a01 + dy * wz - dz * wy
+                xf[4] = mm * a11 + dz * wx - dx * wz
+                xf[5] = mm * a21 + dx * wy - dy * wx
+                s = soil_log[k]
+                s[0], s[1], s[2], s[3], s[4] = th, hh, fx, fz, mm
+                evaluated[k] = True
+            np.multiply(qpos, nkp, out=dctrl)
+            np.add(dctrl, base_rows[k], out=dctrl)
+            step2(model, d)
+            if w0.number or w1.number or w2.number or w3.number:
+                raise F.fault(k, k * dt, th, f"MuJoCo warning {F.describe_warnings(d)}")
+            qa_rows[k][:] = qacc
+            ft_rows[k][:] = sens
+            tc_rows[k][:] = act
+        if bar is not None:
+            bar.update(min(k0 + chunk, n) - k0)
+    loop_wall = time.perf_counter() - t_loop
+    if bar is not None:
+        bar.close()
+
+    # held soil rows and the applied xfrc per step (cheap, vectorised, after the loop)
+    if not open_loop:
+        idx = np.maximum.accumulate(np.where(evaluated, np.arange(n), 0))
+        soil_log[:] = soil_log[idx]
+        xf_log[:] = _xfrc_history(model, q_log, soil_log, R_A, sid, bid, evaluated)
+    ft_log *= -1.0  # read_ft sign (twin.robot.sensor): the scoop's load on the sensor
+    tau = tc_log  # actuator_force: the applied torque (clipped by MuJoCo's forcerange)
+    tau_cmd = ctrl.base - ctrl.kp * q_log - ctrl.kd * qd_log  # the law before clipping
+    for name, arr in (("q", q_log), ("qd", qd_log), ("qacc", qa_log), ("tau", tau), ("ft", ft_log),
+                      ("soil", soil_log)):
+        if not np.isfinite(arr).all():
+            k = int(np.flatnonzero(~np.isfinite(arr).all(axis=1))[0])
+            raise F.fault(k, k * dt, float(soil_log[k, 0]), f"non-finite {name} in the log")
+    if not np.allclose(ctrl.clip(tau_cmd), tau, rtol=0, atol=1e-9 * max(1.0, ctrl.kp)):
+        k = int(np.abs(ctrl.clip(tau_cmd) - tau).max(axis=1).argmax())
+        raise F.fault(k, k * dt, float(soil_log[k, 0]), "applied actuator force differs from the clipped control law")
+    return LoopResult(scene, plan, model, ctrl, np.arange(n) * dt, q_log, qd_log, qa_log, tau_cmd, tau, ft_log,
+                      soil_log, evaluated, xf_log, loop_wall,
+                      timings={"prepare_s": t_prep}, table_clamped=table.clamped if table else 0)
+
+
+def _xfrc_history(model, q_log, soil_log, R_A, sid, bid, evaluated) -> np.ndarray:
+    """The xfrc_applied rows the loop wrote (recomputed from the log; held rows repeat the last)."""
+    n = q_log.shape[0]
+    d = mujoco.MjData(model)
+    out = np.zeros((n, 6))
+    last = np.zeros(6)
+    for k in range(n):
+        if evaluated[k]:
+            d.qpos[:] = q_log[k]
+            mujoco.mj_kinematics(model, d)
+            last = W.axis_to_com(R_A, soil_log[k, 2], soil_log[k, 3], soil_log[k, 4], d.site_xpos[sid], d.xipos[bid])
+        out[k] = last
+    return out

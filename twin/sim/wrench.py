@@ -1,0 +1,100 @@
+"""The soil wrench on the scoop from its actual pose, moved to the scoop body's COM (issue 5).
+
+The soil model (shared/spec/soil_model.md §1) gives the force (Fx, 0, Fz) and the moment M
+about the dig axis (+ŷ of frame A) at the axis point, in frame A. The twin evaluates it at
+the scoop's *actual* pose:
+
+* θ = atan2(−R_rel[0,2], R_rel[0,0]) with R_rel = R_Aᵀ R_site(scoop_axis), since the site's
+  orientation is R_A R_y(−θ) on the arc (docs/model.md, Frames);
+* h0_act = h0 + (R_Aᵀ (p_site − axis_origin))_z: a tracking error that raises the axis makes
+  the cut shallower.
+
+MuJoCo's ``xfrc_applied[body]`` is a force and a torque about the body's COM (``xipos``) in world
+coordinates, so the wrench at the axis point p_axis moves to the COM as
+τ_com = τ_axis + (p_axis − p_com) × F.
+
+Scalar helpers below use plain floats (the loop's per-step path); the array versions are
+references for tests and post-processing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from twin.soil import SoilParams, evaluate
+
+
+def pose_to_theta_h0(R_A: np.ndarray, origin: np.ndarray, h0: float,
+                     R_site: np.ndarray, p_site: np.ndarray) -> tuple[float, float]:
+    """(θ, h0_act) of the scoop from the world pose of the ``scoop_axis`` site; θ ∈ (−π/2, 3π/2]."""
+    R_rel = R_A.T @ R_site
+    th = math.atan2(-R_rel[0, 2], R_rel[0, 0])
+    if th < -math.pi / 2:
+        th += 2 * math.pi
+    return th, h0 + float(R_A[:, 2] @ (p_site - origin))
+
+
+def axis_to_com(R_A: np.ndarray, Fx: float, Fz: float, M: float,
+                p_axis: np.ndarray, p_com: np.ndarray) -> np.ndarray:
+    """(force_world, torque_world about the COM) of the frame-A axis wrench ((Fx,0,Fz), (0,M,0))."""
+    F = R_A @ np.array([Fx, 0.0, Fz])
+    tau = R_A @ np.array([0.0, M, 0.0]) + np.cross(p_axis - p_com, F)
+    return np.concatenate([F, tau])
+
+
+class SoilTable:
+    """Fx, Fz, M of the soil model on a regular (θ, h0) grid, bilinear lookup in plain Python.
+
+    ``soil_mode = "table"``: built once at the start; θ ∈ [θ_lo, θ_hi], h0 ∈ h0 ± ``half_h``.
+    Outside the grid the lookup clamps to its edge (counted in ``clamped``).
+    """
+
+    def __init__(self, params: SoilParams, theta_lo: float, theta_hi: float, h0: float,
+                 d_theta: float = math.radians(0.25), half_h: float = 0.006, d_h: float = 0.0005):
+        n_t = int(math.ceil((theta_hi - theta_lo) / d_theta)) + 1
+        n_h = 2 * int(math.ceil(half_h / d_h)) + 1
+        self.th = np.linspace(theta_lo, theta_hi, n_t)
+        self.h = np.linspace(h0 - half_h, h0 + half_h, n_h)
+        T, H = np.meshgrid(self.th, self.h, indexing="ij")
+        sf = evaluate(params, T.ravel(), H.ravel())
+        F, M = sf.F, sf.M
+        self.Fx = F[:, 0].reshape(n_t, n_h)
+        self.Fz = F[:, 1].reshape(n_t, n_h)
+        self.M = M.reshape(n_t, n_h)
+        if not (np.isfinite(self.Fx).all() and np.isfinite(self.Fz).all() and np.isfinite(self.M).all()):
+            raise ValueError("soil table has non-finite entries")
+        self.t0, self.h0_lo = float(self.th[0]), float(self.h[0])
+        self.dt_inv = (n_t - 1) / (float(self.th[-1]) - self.t0)
+        self.dh_inv = (n_h - 1) / (float(self.h[-1]) - self.h0_lo)
+        self.nt1, self.nh1 = n_t - 1, n_h - 1
+        # one list of (Fx, Fz, M) rows per θ cell for cheap scalar reads
+        self._rows = [[(float(a), float(b), float(c)) for a, b, c in zip(fx, fz, m)]
+                      for fx, fz, m in zip(self.Fx, self.Fz, self.M)]
+        self.clamped = 0
+
+    def lookup(self, theta: float, h0: float) -> tuple[float, float, float]:
+        """Bilinear (Fx, Fz, M) at (θ, h0)."""
+        x = (theta - self.t0) * self.dt_inv
+        y = (h0 - self.h0_lo) * self.dh_inv
+        if x < 0.0 or x > self.nt1 or y < 0.0 or y > self.nh1:
+            self.clamped += 1
+            x = min(max(x, 0.0), float(self.nt1))
+            y = min(max(y, 0.0), float(self.nh1))
+        i = min(int(x), self.nt1 - 1)
+        j = min(int(y), self.nh1 - 1)
+        u, v = x - i, y - j
+        r0, r1 = self._rows[i], self._rows[i + 1]
+        a, b, c, d = r0[j], r0[j + 1], r1[j], r1[j + 1]
+        w00, w01, w10, w11 = (1 - u) * (1 - v), (1 - u) * v, u * (1 - v), u * v
+        return (w00 * a[0] + w01 * b[0] + w10 * c[0] + w11 * d[0],
+                w00 * a[1] + w01 * b[1] + w10 * c[1] + w11 * d[1],
+                w00 * a[2] + w01 * b[2] + w10 * c[2] + w11 * d[2])
+
+
+def soil_point(params: SoilParams, theta: float, h0: float) -> tuple[float, float, float]:
+    """(Fx, Fz, M) of the full soil model at one (θ, h0): the closed-loop reference (~350 µs)."""
+    sf = evaluate(params, np.array([theta]), np.array([h0]))
+    F = sf.F
+    return float(F[0, 0]), float(F[0, 1]), float(sf.M[0])

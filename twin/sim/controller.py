@@ -13,10 +13,9 @@ made affine actuators in the compiled model (:meth:`Controller.configure`): forc
 ctrl − kd·q̇, clamped at ±TORQUE_LIMITS_NM by MuJoCo's forcerange, with ctrl = base(k) − kp q
 written by the loop. ``implicitfast`` integrates the −kd·q̇ term implicitly (it includes
 actuator velocity derivatives), which is stable for any kd. The applied torque is
-``data.actuator_force`` (gear 1); the consequence for inverse dynamics is exact and tested:
-rnea(q, q̇, q̈, f_ext) = τ − dt·kd·q̈ on unsaturated steps with ``implicitfast``/``implicit``
-(implicit damping); with ``euler`` or ``rk4`` (actuator damping explicit; the arm has no dof
-damping) rnea = τ, and kd·dt/I must then stay small (tests/test_sim.py).
+``data.actuator_force`` (gear 1). MuJoCo's ``data.qacc`` stays the explicit acceleration
+M⁻¹(τ + Jᵀf − c) (the implicit correction only enters the velocity update), so
+rnea(q, q̇, q̈, f_ext) = τ holds exactly (tests/test_sim.py, ~1e-14).
 """
 
 from __future__ import annotations

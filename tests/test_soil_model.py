@@ -75,16 +75,17 @@ def test_deeper_dig_raises_peak_and_plateau():
 
 def test_unlisted_components_are_not_computed(monkeypatch):
     calls = []
-    real = soil_model.wall_shear
-    monkeypatch.setattr(soil_model, "wall_shear", lambda *a: calls.append(a[2]) or real(*a))
+    real = soil_model.wall_shear_pair
+    monkeypatch.setattr(soil_model, "wall_shear_pair", lambda *a, **k: calls.append(k) or real(*a, **k))
     sf = evaluate_scene(EARTH.replace(model={"components": ["F5", "F7"]}), THETA)
     assert calls == [] and sf.wedge is None and sf.computed == ("F5", "F7")
     assert np.all(sf.f[:, [0, 1, 2, 3, 5]] == 0)
     full = evaluate_scene(EARTH, THETA)
     assert np.array_equal(sf.f[:, 4], full.f[:, 4]) and np.array_equal(sf.f[:, 6], full.f[:, 6])
+    assert calls == [{"inner": True, "outer": True}]
     calls.clear()
-    evaluate_scene(EARTH, THETA)
-    assert sorted(calls) == [EARTH.dig.radius_m, EARTH.dig.radius_m + EARTH.scoop.thickness_m]
+    evaluate_scene(EARTH.replace(model={"components": ["F3"]}), THETA)
+    assert calls == [{"inner": False, "outer": True}]
 
 
 def test_moment_is_sum_of_component_moments_and_resists():

@@ -6,7 +6,7 @@ The soil surface is z = −h0; β = π/2 − θ; the tip is at r(−sin β, −c
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -28,6 +28,10 @@ class Contact:
     beta_i1: np.ndarray     # side walls in soil: max(β, −β_surf) ...
     beta_i2: np.ndarray     # ... to min(β_tail, β_surf); empty when β_i2 ≤ β_i1
     stage: np.ndarray       # index into STAGES
+
+    def take(self, idx: np.ndarray) -> "Contact":
+        """The samples ``idx`` only (to integrate where there is something to integrate)."""
+        return Contact(*(getattr(self, f.name)[idx] for f in fields(self)))
 
 
 def contact(theta: np.ndarray, r: float, h0: float | np.ndarray, l: float) -> Contact:

@@ -10,7 +10,7 @@ from twin.scene import COMPONENTS, Scene
 from twin.soil import regions
 from twin.soil.geometry import Contact, contact
 from twin.soil.params import SoilParams
-from twin.soil.wedge import Wedge, soil_weight, wall_shear, wedge
+from twin.soil.wedge import Wedge, soil_weight, wall_shear_pair, wedge
 
 
 @dataclass(frozen=True)
@@ -62,14 +62,15 @@ def evaluate(p: SoilParams, theta: np.ndarray, h0: float | np.ndarray | None = N
     N = theta.shape[0]
     f = np.zeros((N, 7, 2))
     Mk = np.zeros((N, 7))
-    inner = wall_shear(c, p, p.r_m) if want & {"F1", "F4"} else None
+    inner, outer = (wall_shear_pair(c, p, inner=bool(want & {"F1", "F4"}), outer="F3" in want)
+                    if want & {"F1", "F3", "F4"} else (None, None))
     wg = wedge(c, p, inner) if "F1" in want else None
     W = wg.W if wg is not None else (soil_weight(c, p) if "F7" in want else None)
     lam = regions.backplate_share(c, p) if want & {"F1", "F7"} else None
     parts = {
         "F1": lambda: regions.f1_inner_bottom(c, p, wg, lam),
         "F2": lambda: regions.f2_outer_bottom(c, p),
-        "F3": lambda: regions.f_side_walls(wall_shear(c, p, p.r_m + p.t_m), p),
+        "F3": lambda: regions.f_side_walls(outer, p),
         "F4": lambda: regions.f_side_walls(inner, p),
         "F5": lambda: regions.f5_cutting_edge(c, p),
         "F6": lambda: regions.f6_side_edges(c, p),

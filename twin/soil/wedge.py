@@ -12,7 +12,7 @@ import numpy as np
 
 from twin.soil.geometry import Contact
 from twin.soil.params import SoilParams
-from twin.soil.quadrature import nodes_on
+from twin.soil.quadrature import gauss_legendre_01, nodes_on
 
 
 def floor_smooth(x: np.ndarray, s_min: float) -> np.ndarray:
@@ -53,20 +53,69 @@ class WallShear:
     m: np.ndarray
 
 
-def wall_shear(c: Contact, p: SoilParams, r_outer: float) -> WallShear:
-    """Side-wall shear integrals with radial limits h0/cos α … r_outer, by tensor Gauss–Legendre."""
-    n = p.nodes
-    alpha, wa = nodes_on(c.beta_i1, c.beta_i2, n)                 # (N, n)
-    ca = np.cos(alpha)
-    h0 = c.h0[..., None]
-    rho, wr = nodes_on(h0 / ca, np.full_like(alpha, r_outer), n)  # (N, n, n)
+def _radial_moments(c: Contact, p: SoilParams, alpha: np.ndarray, lo: np.ndarray, hi: np.ndarray, n: int):
+    """∫ τ_ca ρ' dρ' and ∫ τ_ca ρ'² dρ' from lo to hi at each angular node α, n-point Gauss–Legendre."""
+    u, wt = gauss_legendre_01(n)
     ks = p.K0 * p.gamma_kg_m3 * p.g_m_s2 * np.tan(p.delta_rad)
-    sigma_term = p.ca_pa + ks * (rho * ca[..., None] - h0[..., None])
-    slip = 1.0 - np.exp(-rho * (alpha - c.beta[..., None])[..., None] / p.ka_m)
-    tw = sigma_term * slip * rho * wr                            # τ ρ' dρ'
-    a1 = tw.sum(-1)
-    a2 = (tw * rho).sum(-1)
-    return WallShear(2.0 * (wa * ca * a1).sum(-1), 2.0 * (wa * np.sin(alpha) * a1).sum(-1), 2.0 * (wa * a2).sum(-1))
+    h0 = c.h0[..., None]
+    span = hi - lo
+    rho = lo[..., None] + span[..., None] * u                     # (N, n_α, n)
+    slip = np.exp(rho * ((c.beta[..., None] - alpha) / p.ka_m)[..., None])
+    np.subtract(1.0, slip, out=slip)                               # 1 − exp(−j/k_a), j = ρ'(α − β)
+    sig = (ks * np.cos(alpha))[..., None] * rho
+    sig += (p.ca_pa - ks * h0)[..., None]                          # c_a + K0 γ g tan δ (ρ' cos α − h0)
+    sig *= slip
+    sig *= rho                                                     # τ ρ'
+    a1 = (sig @ wt) * span
+    sig *= rho                                                     # τ ρ'²
+    a2 = (sig @ wt) * span
+    return a1, a2
+
+
+def wall_shear(c: Contact, p: SoilParams, r_outer: float) -> WallShear:
+    """Side-wall shear integrals with radial limits h0/cos α … r_outer (r: inner faces; r + t: outer faces)."""
+    if r_outer == p.r_m:
+        return wall_shear_pair(c, p, outer=False)[0]
+    return wall_shear_pair(c, p, inner=False, r_outer=r_outer)[1]
+
+
+def wall_shear_pair(c: Contact, p: SoilParams, *, inner: bool = True, outer: bool = True,
+                    r_outer: float | None = None) -> tuple[WallShear | None, WallShear | None]:
+    """The inner-face integral (radial limit r: F_i, F4) and the outer-face one (limit r + t: F3).
+
+    Both share the angular nodes; the outer one is the inner one plus the thin strip r … r + t, integrated
+    with max(2, n/4) radial nodes (t ≪ k_a: the strip's integrand is nearly linear across it; the benchmark
+    shows its error below the inner integral's). Only samples whose walls touch the soil are integrated.
+    """
+    N = c.theta.shape[0]
+    active = np.flatnonzero(c.beta_i2 > c.beta_i1)
+    zeros = WallShear(np.zeros(N), np.zeros(N), np.zeros(N))
+    if active.size == 0:
+        return (zeros if inner else None), (zeros if outer else None)
+    ca = c if active.size == N else c.take(active)
+    n = p.nodes
+    alpha, wa = nodes_on(ca.beta_i1, ca.beta_i2, n)               # (N_active, n)
+    lo = ca.h0[..., None] / np.cos(alpha)
+    r = np.full_like(alpha, p.r_m)
+    a1, a2 = _radial_moments(ca, p, alpha, lo, r, n)
+    wca, wsa = 2.0 * wa * np.cos(alpha), 2.0 * wa * np.sin(alpha)
+
+    def pack(b1, b2) -> WallShear:
+        parts = (wca * b1).sum(-1), (wsa * b1).sum(-1), 2.0 * (wa * b2).sum(-1)
+        if active.size == N:
+            return WallShear(*parts)
+        full = [np.zeros(N) for _ in parts]
+        for f, v in zip(full, parts):
+            f[active] = v
+        return WallShear(*full)
+
+    res_in = pack(a1, a2) if inner else None
+    res_out = None
+    if outer:
+        ro = p.r_m + p.t_m if r_outer is None else r_outer
+        s1, s2 = _radial_moments(ca, p, alpha, r, np.full_like(alpha, ro), max(2, n // 4))
+        res_out = pack(a1 + s1, a2 + s2)
+    return res_in, res_out
 
 
 @dataclass(frozen=True)

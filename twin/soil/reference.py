@@ -1,0 +1,131 @@
+"""An independent, slow evaluation of the same model with scipy's adaptive quadrature (spec §3–5).
+
+Every integral is taken with ``quad``/``dblquad`` over the stress on the scoop's surface (df = σ e_n − τ e_t
+on each element, moments as p × df), not with the closed forms or the Gauss–Legendre rules of
+:mod:`twin.soil.regions`. It is the naive baseline of ``scripts/bench_soil.py`` and the cross-check of
+``tests/test_soil_reference.py``. Default failure angle only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import dblquad, quad
+
+from twin.soil.geometry import contact
+from twin.soil.params import SoilParams
+from twin.soil.wedge import default_failure_angle, floor_smooth
+
+OPTS = dict(epsabs=1e-13, epsrel=1e-11, limit=200)
+DOPTS = dict(epsabs=1e-13, epsrel=1e-11)
+
+
+def _et(b):
+    return np.array([np.cos(b), -np.sin(b)])
+
+
+def _en(b):
+    return np.array([np.sin(b), np.cos(b)])
+
+
+def _pt(rad, b):
+    return rad * np.array([-np.sin(b), -np.cos(b)])
+
+
+def _cross(p, f):
+    return p[1] * f[0] - p[0] * f[1]
+
+
+def _vec_quad(fn, a, b):
+    """∫ fn over [a, b] for a function returning (fx, fz, m)."""
+    if b <= a:
+        return np.zeros(3)
+    return np.array([quad(lambda x: fn(x)[k], a, b, **OPTS)[0] for k in range(3)])
+
+
+def _vec_dblquad(fn, a, b, lo, hi):
+    if b <= a:
+        return np.zeros(3)
+    return np.array([dblquad(lambda y, x: fn(y, x)[k], a, b, lo, hi, **DOPTS)[0] for k in range(3)])
+
+
+def evaluate_adaptive(p: SoilParams, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(f (N, 7, 2), Mk (N, 7), P (N,)) by adaptive quadrature, one θ at a time."""
+    theta = np.atleast_1d(np.asarray(theta, float))
+    cs = contact(theta, p.r_m, p.h0_m, p.l_m)
+    N = theta.size
+    f = np.zeros((N, 7, 2))
+    Mk = np.zeros((N, 7))
+    Ps = np.zeros(N)
+    K0g = p.K0 * p.gamma_kg_m3 * p.g_m_s2
+    ro = p.r_m + p.t_m
+    rho_f = default_failure_angle(p)
+    for i in range(N):
+        b, h0, d = cs.beta[i], p.h0_m, cs.depth[i]
+        bs, be, bsurf = cs.beta_s[i], cs.beta_e[i], cs.beta_surf[i]
+        i1, i2 = cs.beta_i1[i], cs.beta_i2[i]
+        # --- wedge (spec §3–4): W, F_ca and F_i as integrals
+        W = p.gamma_kg_m3 * p.g_m_s2 * p.w_m * p.r_m * quad(lambda x: p.r_m * np.cos(x) - h0, bs, be, **OPTS)[0]
+        Fcax = p.ca_pa * p.w_m * p.r_m * quad(np.cos, bs, be, **OPTS)[0]
+        Fcay = p.ca_pa * p.w_m * p.r_m * quad(np.sin, bs, be, **OPTS)[0]
+
+        def tau_wall(rho, a):
+            return (p.ca_pa + K0g * np.tan(p.delta_rad) * (rho * np.cos(a) - h0)) * (1 - np.exp(-rho * (a - b) / p.ka_m))
+
+        def wall(rho, a):  # τ on both walls along −e_t(α): (x, z) force on the scoop, moment
+            df = -2.0 * tau_wall(rho, a) * rho * _et(a)
+            return np.array([df[0], df[1], _cross(_pt(rho, a), df)])
+
+        lo = lambda a: h0 / np.cos(a)  # noqa: E731
+        Fi = _vec_dblquad(wall, i1, i2, lo, p.r_m)
+        Fix, Fiy = -Fi[0], Fi[1]  # the seed's resistance pair
+        F_q = p.q_kg_m2 * p.g_m_s2 * p.w_m * d / np.tan(rho_f)
+        F_c = p.c_pa * p.w_m * d / np.sin(rho_f)
+        v = p.omega_rad_s * p.r_m
+        F_ac = p.gamma_kg_m3 * p.w_m * d * v * v * np.sin(b) / floor_smooth(np.sin(b + rho_f), p.s_min)
+        pr = p.phi_rad + rho_f
+        num = (W + F_q + Fcay + Fiy) * np.sin(pr) + (Fcax + Fix) * np.cos(pr) + (F_c + F_ac) * np.cos(p.phi_rad)
+        P = max(0.0, num / floor_smooth(np.sin(b + p.delta_rad + pr), p.s_min))
+        Ps[i] = P
+        # --- F1 with the exit blend, F7 (spec §4–5)
+        lag = -bsurf if p.lag_rad is None else p.lag_rad
+        lam = np.sin(0.5 * np.pi * np.clip((lag - b) / max(lag - p.end_rad, 1e-12), 0, 1))
+        x = np.clip((-bsurf - b) / p.exit_blend_rad, 0, 1)
+        s = x * x * (3 - 2 * x)
+        f1w = -P * np.array([np.sin(b + p.delta_rad), np.cos(b + p.delta_rad)])
+        rest = np.array([0.0, -W * (1 - lam)])
+        f[i, 0] = (1 - s) * f1w + s * rest
+        Mk[i, 0] = (1 - s) * _cross(_pt(p.r_m, b), f1w) + s * _cross(_pt(p.r_m, b + 0.5 * p.l_m / p.r_m), rest)
+        f[i, 6] = -W * lam * _et(b)
+        Mk[i, 6] = _cross(_pt(p.r_m, b), f[i, 6])
+        # --- F2: outer bottom, normal stress along +e_n, shear along −e_t
+        b0 = max(b, -bsurf)
+        b1 = b + p.k_oc * (min(cs.beta_tail[i], bsurf) - b)
+
+        def bottom(x):
+            sig = K0g * max(0.0, ro * np.cos(x) - h0)
+            tau = (p.ca_pa + sig * np.tan(p.phi_rad)) * (1 - np.exp(-ro * (x - b) / p.ka_m))
+            df = (sig * _en(x) - tau * _et(x)) * p.w_m * ro
+            return np.array([df[0], df[1], _cross(_pt(ro, x), df)])
+
+        F2 = _vec_quad(bottom, b0, b1)
+        f[i, 1], Mk[i, 1] = F2[:2], F2[2]
+        # --- F3, F4: η_s times the wall integral to r + t and to r
+        F3 = p.eta_s * _vec_dblquad(wall, i1, i2, lo, ro)
+        f[i, 2], Mk[i, 2] = F3[:2], F3[2]
+        f[i, 3], Mk[i, 3] = p.eta_s * Fi[:2], p.eta_s * Fi[2]
+        # --- F5, F6: Bekker bearing along (−cos(β+δ), sin(β+δ)) at the tip and along the side edges
+        if d > 0:
+            k = p.kc / p.t_m + p.kphi
+            e = np.array([-np.cos(b + p.delta_rad), np.sin(b + p.delta_rad)])
+            f[i, 4] = p.w_m * p.t_m * k * d ** p.n * e
+            Mk[i, 4] = _cross(_pt(p.r_m, b), f[i, 4])
+            r1 = max(h0 / np.cos(b), p.r_m - p.he_m)
+
+            def edge(rho):
+                df = 2 * p.t_m * k * max(0.0, rho * np.cos(b) - h0) ** p.n * e
+                return np.array([df[0], df[1], _cross(_pt(rho, b), df)])
+
+            F6 = _vec_quad(edge, r1, p.r_m)
+            f[i, 5], Mk[i, 5] = F6[:2], F6[2]
+    want = np.array([f"F{k + 1}" in p.components for k in range(7)])
+    return f * want[None, :, None], Mk * want[None, :], Ps

@@ -115,9 +115,9 @@ def test_ideal_tracking_applies_model_at_planned_theta():
     res = simulate(scene, ideal=True)
     plan = res.plan
     arc_steps = np.asarray(plan.lift) <= 0
-    # bounded by the plan's own IK residual (the spline of q(θ) hits the arc to that accuracy)
-    assert np.abs(res.soil[arc_steps, 0] - plan.theta[arc_steps]).max() <= plan.residual_rot_rad + 1e-12
-    assert np.abs(res.soil[arc_steps, 1] - plan.arc.h0).max() <= plan.residual_pos_m + 1e-12
+    # bounded by the plan's spline deviation from the exact arc (twin.trajectory: deviation_pos_m)
+    assert np.abs(res.soil[arc_steps, 0] - plan.theta[arc_steps]).max() <= plan.deviation_rot_rad + 1e-12
+    assert np.abs(res.soil[arc_steps, 1] - plan.arc.h0).max() <= plan.deviation_pos_m + 1e-12
     sf = evaluate(SoilParams.from_scene(scene), plan.theta[arc_steps])
     ref = np.column_stack([sf.F, sf.M])
     err = np.abs(res.soil[arc_steps, 2:] - ref).max()
@@ -202,7 +202,7 @@ def test_nan_soil_wrench_fails_naming_the_step(tmp_path, capsys, monkeypatch):
                "--set", FAST[1]])
     assert rc == 1
     err = capsys.readouterr().err
-    assert "step 1199" in err and "not finite" in err and "θ =" in err
+    assert "step 1200" in err and "not finite" in err and "θ =" in err
     assert not out.exists() or not any(out.iterdir())
 
 
@@ -223,5 +223,5 @@ def test_mujoco_warning_is_reported_not_reset(tmp_path, capsys, monkeypatch):
                "--set", FAST[1]])
     assert rc == 1
     err = capsys.readouterr().err
-    assert "step 499" in err and "mjWARN_BADQACC" in err
+    assert "step 500" in err and "mjWARN_BADQACC" in err
     assert not out.exists() or not any(out.iterdir())

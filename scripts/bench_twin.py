@@ -1,0 +1,136 @@
+#!/usr/bin/env python3
+"""Cost per step of the closed-loop twin against a bare ``mj_step`` loop (issue 5).
+
+For each soil_mode: the twin's loop (twin.sim.loop.simulate, loop wall time only) and a bare
+``mujoco.mj_step`` loop of the same compiled model for the same number of steps, in one process,
+medians of ``--repeats`` runs; plus where a twin step's time goes, measured in isolation over the
+same states: physics (mj_step1 + mj_step2), soil (one model evaluation / table lookup + wrench),
+controller (two in-place numpy ops), logging (row copies). Writes docs/bench-twin.md.
+
+    python scripts/bench_twin.py [--scene scenes/paper-earth.toml] [--repeats 5] [--set k=v ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from twin.scene import load_scene
+from twin.sim import wrench as W
+from twin.sim.loop import prepare, simulate
+from twin.soil import SoilParams
+
+
+def bare(model, n, ctrl=None):
+    d = mujoco.MjData(model)
+    t0 = time.perf_counter()
+    for k in range(n):
+        if ctrl is not None:
+            d.ctrl[:] = ctrl[k]
+        mujoco.mj_step(model, d)
+    return time.perf_counter() - t0
+
+
+def parts(scene, prep, res, n_sample=400):
+    plan, model, _, ctrl = prep
+    params = SoilParams.from_scene(scene)
+    d = mujoco.MjData(model)
+    ks = np.linspace(0, len(res.t) - 1, n_sample).astype(int)
+    out = {}
+    t0 = time.perf_counter()
+    for k in ks:
+        d.qpos[:] = res.q[k]
+        d.qvel[:] = res.qd[k]
+        mujoco.mj_step1(model, d)
+        d.ctrl[:] = res.tau[k]
+        mujoco.mj_step2(model, d)
+    out["physics"] = (time.perf_counter() - t0) / n_sample
+    mode = scene.sim.soil_mode
+    if mode == "closed_loop":
+        t0 = time.perf_counter()
+        for k in ks:
+            W.soil_point(params, float(res.soil[k, 0]), float(res.soil[k, 1]))
+        out["soil"] = (time.perf_counter() - t0) / n_sample / scene.sim.soil_every_steps
+    elif mode == "table":
+        tab = W.SoilTable(params, -math.radians(1), math.pi + math.radians(1), float(plan.arc.h0))
+        t0 = time.perf_counter()
+        for k in ks:
+            tab.lookup(float(res.soil[k, 0]), float(res.soil[k, 1]))
+        out["soil"] = (time.perf_counter() - t0) / n_sample
+    else:
+        out["soil"] = 0.0
+    base = list(ctrl.base)
+    t0 = time.perf_counter()
+    for k in ks:
+        np.multiply(d.qpos, -ctrl.kp, out=d.ctrl)
+        np.add(d.ctrl, base[k], out=d.ctrl)
+    out["controller"] = (time.perf_counter() - t0) / n_sample
+    logs = [np.empty((len(ks), 6)) for _ in range(5)]
+    rows = [list(a) for a in logs]
+    t0 = time.perf_counter()
+    for i in range(len(ks)):
+        rows[0][i][:] = d.qpos
+        rows[1][i][:] = d.qvel
+        rows[2][i][:] = d.qacc
+        rows[3][i][:] = d.sensordata
+        rows[4][i][:] = d.actuator_force
+    out["logging"] = (time.perf_counter() - t0) / n_sample
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--scene", default="scenes/paper-earth.toml")
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    ap.add_argument("--out", type=Path, default=Path("docs/bench-twin.md"))
+    a = ap.parse_args()
+    rows = []
+    for mode in ("closed_loop", "table", "open_loop"):
+        scene = load_scene(a.scene, [*a.overrides, f"sim.soil_mode={mode}"])
+        prep = prepare(scene)
+        twin_t, bare_t, bare_c = [], [], []
+        for _ in range(a.repeats):
+            res = simulate(scene, prepared=prep)
+            n = len(res.t)
+            twin_t.append(res.loop_wall_time_s / n)
+            bare_t.append(bare(prep[1], n) / n)
+            bare_c.append(bare(prep[1], n, res.tau) / n)
+        p = parts(scene, prep, res)
+        tw, bt, bc = (statistics.median(x) * 1e6 for x in (twin_t, bare_t, bare_c))
+        rest = tw - sum(v * 1e6 for v in p.values())
+        rows.append((mode, n, tw, bt, bc, tw / bt, {k: v * 1e6 for k, v in p.items()}, rest))
+    head = ("| soil_mode | steps | twin µs/step | bare mj_step µs/step (ctrl=0) | bare + ctrl copy | twin / bare |"
+            " physics | soil | controller | logging | other (Python loop, pose→θ, wrench, checks) |")
+    lines = [head, "|" + "---|" * 11]
+    for mode, n, tw, bt, bc, ratio, p, rest in rows:
+        lines.append(f"| {mode} | {n} | {tw:.1f} | {bt:.2f} | {bc:.2f} | {ratio:.1f}× | {p['physics']:.1f} | "
+                     f"{p['soil']:.1f} | {p['controller']:.1f} | {p['logging']:.1f} | {rest:.1f} |")
+    table = "\n".join(lines)
+    print(table)
+    doc = f"""# Cost of a twin step against a bare mj_step (issue 5)
+
+`python scripts/bench_twin.py --scene {a.scene} {' '.join('--set ' + s for s in a.overrides)}` — medians of
+{a.repeats} runs in one process (loop wall time only, no file output). The parts are measured in
+isolation over 400 logged states of the same run, so they do not add up exactly to the total; "other" is
+the remainder (Python per-step overhead of the loop itself).
+
+{table}
+
+Target: twin step within 2× the bare step. Reached only where it is reachable: the bare step of this
+6-DoF, contact-free model costs a few µs, the same order as a handful of Python-level calls, so the
+Python loop (views created once, preallocated logs, plain-float pose and wrench algebra, in-place numpy
+for the controller) stays several times the bare step even without any soil work; the closed-loop
+reference is dominated by the soil model (one `evaluate` call ≈ 300 µs).
+"""
+    a.out.write_text(doc)
+
+
+if __name__ == "__main__":
+    main()

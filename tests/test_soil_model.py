@@ -117,20 +117,22 @@ def max_jump(p, theta, skips=()):
 def check_stable(p):
     """Finite everywhere; no jump that does not shrink with the step; flag false exactly where floored.
 
-    Every term is continuous in θ with a bounded slope (dⁿ with n ≥ 1, the C¹ floor, the smoothstep, λ),
-    so the largest change between neighbouring samples must shrink at least in proportion to the step once
-    the step resolves the contact; a discontinuity would keep it constant. We compare steps 4× apart over
-    the arc (0.1° and 0.025°) and, separately, over the two windows where the soil is touched (the tip's,
-    from A to where the outer bottom leaves the soil, and the tail's, l/r later), each with 400 and 1600 intervals so that even a micrometre-deep dig is
-    resolved. We allow 0.5 (proportional shrinking gives 0.25), plus 1 nN below which nothing is physical.
+    Every term is continuous in θ (dⁿ, the C¹ floor, the smoothstep, λ, and the minimised P, a minimum of a
+    continuous function over a fixed ρ interval), so the largest change between neighbouring samples must
+    shrink as the step does; a discontinuity keeps it constant. Some terms are steep where a denominator
+    nears its floor or ρ* nears the window's edge, so we refine twice (16× in all) and ask for at least a
+    halving: a Lipschitz curve gives 1/16, even a square-root cusp 1/4. Over the arc the steps are 0.1°,
+    0.025° and 0.00625°; separately over the two windows where the soil is touched (the tip's, from A to
+    where the outer bottom leaves the soil, and the tail's, l/r later) 400, 1600 and 6400 intervals, so
+    that even a micrometre-deep dig is resolved. 1 nN is allowed, below anything physical.
     """
-    full = np.radians(np.arange(0.0, 180.0 + 1e-9, 0.1)), np.radians(np.arange(0.0, 180.0 + 1e-9, 0.025))
+    full = tuple(np.radians(np.arange(0.0, 180.0 + 1e-9, h)) for h in (0.1, 0.00625))
     bs = np.arccos(min(p.h0_m / p.r_m, 1.0))
     # the outer-bottom contact [β_s, β_oc] outlasts the tip's emergence until β = −β_surf (1 + k_oc)/(1 − k_oc)
     ext = (1 + p.k_oc) / max(1 - p.k_oc, 1e-3)
     windows = [(max(0.0, np.pi / 2 - 1.1 * bs), min(np.pi, np.pi / 2 + 1.1 * bs * ext)),
                (np.pi / 2 + p.l_m / p.r_m - 1.1 * bs, min(np.pi, np.pi / 2 + p.l_m / p.r_m + 1.1 * bs))]
-    grids = [(full, windows)] + [((np.linspace(lo, hi, 401), np.linspace(lo, hi, 1601)), ()) for lo, hi in windows]
+    grids = [(full, windows)] + [((np.linspace(lo, hi, 401), np.linspace(lo, hi, 6401)), ()) for lo, hi in windows]
     for (coarse, fine), skips in grids:
         j_coarse, sf_c = max_jump(p, coarse, skips)
         j_fine, _ = max_jump(p, fine, skips)

@@ -163,23 +163,32 @@ def _minimise_rho(c, p, W, Fcax, Fcay, Fix, Fiy) -> np.ndarray:
     The objective is P exactly as evaluated (floored denominators, P ≥ 0), which is continuous in (ρ, θ):
     its minimum over a fixed interval is then continuous in θ even where the minimiser jumps between
     local minima. A ρ* whose denominators are floored is flagged invalid like any other sample.
-    A 2° grid brackets the minimum; golden-section search refines it to ~1e-8 rad.
+    Search: a 2° grid, then three zooms of 17 points around the best point (±1 spacing, ×8 finer each),
+    all samples at once; spacing 2°/512 ≈ 7e-5 rad, then a parabola through the best three points.
     """
-    grid = np.radians(np.arange(1.0, 89.01, 2.0))
-
     def f(x):
         return _pressure(c, p, W, Fcax, Fcay, Fix, Fiy, x)[0]
 
+    lo_b, hi_b = np.radians(1.0), np.radians(89.0)
+    grid = np.linspace(lo_b, hi_b, 45)
     P = f(np.broadcast_to(grid, c.depth.shape + grid.shape))
-    k = np.argmin(P, axis=-1)
-    lo = grid[np.maximum(k - 1, 0)]
-    hi = grid[np.minimum(k + 1, grid.size - 1)]
-    g = 0.5 * (np.sqrt(5.0) - 1.0)
-    for _ in range(40):
-        x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
-        left = f(x1) < f(x2)
-        hi, lo = np.where(left, x2, hi), np.where(left, lo, x1)
-    return 0.5 * (lo + hi)
+    best = grid[np.argmin(P, axis=-1)]
+    h = grid[1] - grid[0]
+    offsets = np.linspace(-1.0, 1.0, 17)
+    for _ in range(3):
+        x = np.clip(best[..., None] + h * offsets, lo_b, hi_b)
+        P = f(x)
+        k = np.argmin(P, axis=-1)
+        best = np.take_along_axis(x, k[..., None], -1)[..., 0]
+        h = h / 8.0
+    # parabolic step through (best − h', best, best + h'), kept inside the bracket and the window
+    hp = 8.0 * h / 8.0
+    x = np.clip(best[..., None] + hp * np.array([-1.0, 0.0, 1.0]), lo_b, hi_b)
+    y = f(x)
+    den = y[..., 0] - 2.0 * y[..., 1] + y[..., 2]
+    step = np.where(den > 0, 0.5 * hp * (y[..., 0] - y[..., 2]) / np.where(den > 0, den, 1.0), 0.0)
+    cand = np.clip(best + np.clip(step, -hp, hp), lo_b, hi_b)
+    return np.where(f(cand) <= y[..., 1], cand, best)
 
 
 def wedge(c: Contact, p: SoilParams, shear: WallShear | None) -> Wedge:

@@ -162,6 +162,7 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
         evaluated[:] = True
         xf_rows = list(planned[1])
     h_D = None
+    h_last = h0
 
     bar = None
     if progress and sys.stderr.isatty():
@@ -189,8 +190,9 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
                 hh = h0 + a02 * (p[0] - o0) + a12 * (p[1] - o1) + a22 * (p[2] - o2)
                 if k >= k_D:
                     if h_D is None:
-                        h_D = float(soil_log[k - 1, 1]) if k > 0 else hh
+                        h_D = h_last  # the axis height at the last evaluation before the lift
                     hh = h_D
+                h_last = hh
                 fx, fz, mm = point(th, hh)
                 if not isfinite(fx + fz + mm):
                     raise F.fault(k, k * dt, th, f"soil wrench is not finite (Fx={fx}, Fz={fz}, M={mm})")

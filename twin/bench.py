@@ -1,0 +1,384 @@
+"""`twin bench`: speed against accuracy of every fidelity knob, measured (issue 6).
+
+Each *setting* changes one knob (or a few, for the combined candidates) of a scene and runs the
+closed-loop twin (:func:`twin.sim.loop.simulate`); its cost is the wall time of the loop and of the
+soil work it needs at start (table, open-loop precompute), per simulated second, the median of
+``repeats`` runs; its error is against a converged *reference* run of the same scene (finest
+quadrature, minimised failure angle, smallest time step, soil evaluated every step):
+
+* peak soil force: |max |F_soil| − ref| / ref;
+* peak joint torques: max over joints of |max |τ_j| − ref_j| / ref_j;
+* peak joint torques: joints the planar dig barely loads are judged against 1 % of their motor limit;
+* F/T stream: RMS over time of the difference of the force vector, relative to the reference's RMS
+  force, and the same for the torque vector; the larger of the two (both on a common 10 ms grid).
+
+A setting whose run stops on a MuJoCo warning, a non-finite value or an unreachable plan is
+marked as such, with the reason. Settings on the Pareto front of (cost, largest error) are marked.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+import statistics
+import sys
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from twin.scene import COMPONENTS, Scene, SceneError, SceneWarning, load_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+GRID_S = 0.01  # common time grid of the F/T comparison
+TOLERANCE = 0.01  # "within 1 % of the reference"
+
+
+@dataclass(frozen=True)
+class Setting:
+    """A named change of scene keys, ``{section: {key: value}}``."""
+
+    label: str
+    knob: str
+    changes: dict = field(default_factory=dict)
+
+    def apply(self, scene: Scene) -> Scene:
+        return scene.replace(**self.changes) if self.changes else scene
+
+
+@dataclass(frozen=True)
+class Trace:
+    """What a run leaves for comparison."""
+
+    t: np.ndarray
+    soil_mag: np.ndarray
+    tau: np.ndarray
+    ft: np.ndarray
+    sim_time_s: float
+    wall_s: list
+    track_err_rad: float  # largest joint tracking error against the plan
+
+
+@dataclass(frozen=True)
+class Outcome:
+    setting: Setting
+    status: str                    # "ok" or "failed: reason"
+    wall_per_sim_s: float = math.nan
+    err_soil: float = math.nan
+    err_tau: float = math.nan
+    err_ft: float = math.nan
+    track_err_rad: float = math.nan
+    pareto: bool = False
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def err(self) -> float:
+        return max(self.err_soil, self.err_tau, self.err_ft)
+
+
+def run_trace(scene: Scene, repeats: int = 1) -> Trace:
+    """Run the twin ``repeats`` times (plans and models built once, outside the timing)."""
+    from twin.sim.loop import prepare, simulate
+
+    prepared = prepare(scene)
+    walls = []
+    res = None
+    for _ in range(max(1, repeats)):
+        t0 = time.perf_counter()
+        res = simulate(scene, prepared=prepared)
+        walls.append(time.perf_counter() - t0)
+    n = len(res.t)
+    return Trace(res.t, np.hypot(res.soil[:, 2], res.soil[:, 3]), res.tau, res.ft,
+                 n * float(res.model.opt.timestep), walls, float(np.abs(res.q - res.plan.q).max()))
+
+
+def errors(ref: Trace, run: Trace) -> tuple[float, float, float]:
+    """(peak soil force, peak joint torques, F/T RMS) relative errors against the reference."""
+    from twin.robot import TORQUE_LIMITS_NM
+
+    e_soil = abs(run.soil_mag.max() - ref.soil_mag.max()) / ref.soil_mag.max()
+    pr, pk = np.abs(ref.tau).max(axis=0), np.abs(run.tau).max(axis=0)
+    # joints the planar dig barely loads (pan, wrist 2, wrist 3) are judged against 1 % of their motor limit
+    e_tau = float(np.max(np.abs(pk - pr) / np.maximum(pr, 0.01 * np.asarray(TORQUE_LIMITS_NM))))
+    T = min(ref.t[-1], run.t[-1])
+    grid = np.arange(0.0, T, GRID_S)
+    a = np.column_stack([np.interp(grid, ref.t, ref.ft[:, i]) for i in range(6)])
+    b = np.column_stack([np.interp(grid, run.t, run.ft[:, i]) for i in range(6)])
+    e_ft = 0.0
+    for sl in (slice(0, 3), slice(3, 6)):  # force (N) and torque (N·m) vectors, each against its own RMS
+        e_ft = max(e_ft, float(np.sqrt(((b[:, sl] - a[:, sl]) ** 2).sum(1).mean() / (a[:, sl] ** 2).sum(1).mean())))
+    return float(e_soil), e_tau, e_ft
+
+
+def reference_setting(quick: bool) -> Setting:
+    """The converged reference: order 32, ρ minimised, dt 0.25 ms, soil every step (quick: 16, 1 ms)."""
+    return Setting("reference", "reference", {
+        "model": {"quadrature_nodes": 16 if quick else 32, "failure_angle": "minimize"},
+        "sim": {"timestep_s": 0.001 if quick else 0.00025, "soil_mode": "closed_loop", "soil_every_steps": 1,
+                "integrator": "implicitfast"}})
+
+
+def baseline(scene: Scene) -> Scene:
+    """What every single-knob setting varies from: the scene with the converged soil options' opposites —
+    closed loop every step, implicitfast, 2 ms, order 8, default failure angle, all components."""
+    return scene.replace(sim={"timestep_s": 0.002, "integrator": "implicitfast", "soil_mode": "closed_loop",
+                              "soil_every_steps": 1},
+                         model={"quadrature_nodes": 8, "failure_angle": "default", "components": list(COMPONENTS)})
+
+
+def settings(quick: bool) -> list[Setting]:
+    """The knobs of issue 6, one at a time from the baseline, then combined candidates."""
+    S = Setting
+    out = [S("baseline (closed loop, 2 ms, implicitfast, order 8)", "baseline")]
+    orders = (4, 16) if quick else (2, 4, 16)
+    out += [S(f"quadrature order {n}", "quadrature", {"model": {"quadrature_nodes": n}}) for n in orders]
+    out += [S("failure angle minimised", "failure angle", {"model": {"failure_angle": "minimize"}})]
+    steps = (0.001, 0.005) if quick else (0.00025, 0.0005, 0.001, 0.004, 0.005)
+    out += [S(f"timestep {dt * 1e3:g} ms", "timestep", {"sim": {"timestep_s": dt}}) for dt in steps]
+    out += [S(f"integrator {i}", "integrator", {"sim": {"integrator": i}}) for i in ("euler", "rk4")]
+    every = (10,) if quick else (5, 20, 100)
+    out += [S(f"soil every {k} steps", "soil update", {"sim": {"soil_every_steps": k}}) for k in every]
+    out += [S("soil table (θ, h0), interpolated", "soil update", {"sim": {"soil_mode": "table"}}),
+            S("soil open loop from the plan", "soil update", {"sim": {"soil_mode": "open_loop"}})]
+    drop = ("F3",) if quick else COMPONENTS
+    for name in drop:
+        keep = [c for c in COMPONENTS if c != name]
+        out.append(S(f"without {name}", "components", {"model": {"components": keep}}))
+    if not quick:
+        out.append(S("only F1, F2, F5, F7", "components", {"model": {"components": ["F1", "F2", "F5", "F7"]}}))
+    mini = {"failure_angle": "minimize"}
+    combos = [("minimised, table", {"model": mini, "sim": {"soil_mode": "table"}}),
+              ("minimised, table, 4 ms", {"model": mini, "sim": {"soil_mode": "table", "timestep_s": 0.004}}),
+              ("minimised, table, 5 ms", {"model": mini, "sim": {"soil_mode": "table", "timestep_s": 0.005}}),
+              ("minimised, open loop, 5 ms", {"model": mini, "sim": {"soil_mode": "open_loop", "timestep_s": 0.005}})]
+    if not quick:
+        combos += [("minimised, open loop", {"model": mini, "sim": {"soil_mode": "open_loop"}}),
+                   ("minimised, every 20 steps", {"model": mini, "sim": {"soil_every_steps": 20}}),
+                   ("minimised, table, 4 ms, order 4", {"model": {**mini, "quadrature_nodes": 4},
+                                                        "sim": {"soil_mode": "table", "timestep_s": 0.004}}),
+                   ("minimised, table, 4 ms, without F3, F4", {
+                       "model": {**mini, "components": ["F1", "F2", "F5", "F6", "F7"]},
+                       "sim": {"soil_mode": "table", "timestep_s": 0.004}})]
+    out += [S(label, "combined", ch) for label, ch in combos]
+    return out
+
+
+def evaluate_settings(scene: Scene, setts: list[Setting], ref: Trace, repeats: int,
+                      progress: bool = True) -> list[Outcome]:
+    out = []
+    for i, s in enumerate(setts):
+        if progress:
+            print(f"  [{i + 1}/{len(setts)}] {s.label}", file=sys.stderr, flush=True)
+        out.append(evaluate_setting(scene, s, ref, repeats))
+    return mark_pareto(out)
+
+
+def evaluate_setting(scene: Scene, s: Setting, ref: Trace, repeats: int) -> Outcome:
+    from twin.cli import RunError
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SceneWarning)
+            sc = s.apply(scene)
+        tr = run_trace(sc, repeats)
+    except (RunError, SceneError, FloatingPointError, ValueError) as e:
+        return Outcome(s, f"failed: {str(e).splitlines()[0][:160]}")
+    e = errors(ref, tr)
+    if not all(math.isfinite(v) for v in e):
+        return Outcome(s, "failed: non-finite error against the reference")
+    return Outcome(s, "ok", statistics.median(tr.wall_s) / tr.sim_time_s, *e, track_err_rad=tr.track_err_rad)
+
+
+def mark_pareto(outs: list[Outcome]) -> list[Outcome]:
+    """Mark the settings no other setting beats in both cost and largest error."""
+    ok = [o for o in outs if o.ok]
+    res = []
+    for o in outs:
+        front = o.ok and not any(
+            (p.wall_per_sim_s <= o.wall_per_sim_s and p.err <= o.err)
+            and (p.wall_per_sim_s < o.wall_per_sim_s or p.err < o.err) for p in ok)
+        res.append(Outcome(o.setting, o.status, o.wall_per_sim_s, o.err_soil, o.err_tau, o.err_ft,
+                           o.track_err_rad, front))
+    return res
+
+
+def fastest_within(outs: list[Outcome], tol: float = TOLERANCE) -> Outcome | None:
+    good = [o for o in outs if o.ok and o.err <= tol]
+    return min(good, key=lambda o: o.wall_per_sim_s) if good else None
+
+
+def extremes(quick: bool) -> list[tuple[str, dict]]:
+    """Scenes at the extremes: ω = 10 °/s, and corners of Table 1's box (at ω = 10 °/s, h0 = 0.04 m)."""
+    w10 = {"dig": {"omega_deg_s": 10.0}}
+    lo = {"soil": {"cohesion_pa": 0.0, "friction_angle_deg": 20.0, "density_kg_m3": 1000.0,
+                   "tool_friction_angle_deg": 0.0, "adhesion_pa": 0.0, "surcharge_kg_m2": 0.0},
+          "dig": {"axis_height_m": 0.04, "omega_deg_s": 10.0}}
+    hi = {"soil": {"cohesion_pa": 3500.0, "friction_angle_deg": 50.0, "density_kg_m3": 3000.0,
+                   "tool_friction_angle_deg": 50.0, "adhesion_pa": 5000.0, "surcharge_kg_m2": 100.0},
+          "dig": {"axis_height_m": 0.04, "omega_deg_s": 10.0}}
+    mixed = {"soil": {"cohesion_pa": 3500.0, "friction_angle_deg": 20.0, "density_kg_m3": 3000.0,
+                      "tool_friction_angle_deg": 0.0, "adhesion_pa": 5000.0, "surcharge_kg_m2": 100.0},
+             "dig": {"axis_height_m": 0.04, "omega_deg_s": 10.0}}
+    if quick:  # the quick sweep already runs at ω = 10 °/s
+        return []
+    out = [("ω = 10 °/s", w10)]
+    out += [("all Table 1 minima, h0 = 0.04 m", lo), ("all Table 1 maxima, h0 = 0.04 m", hi),
+                ("c, γ, c_a, q max; φ, δ min; h0 = 0.04 m", mixed)]
+    return out
+
+
+def extreme_settings(quick: bool) -> list[Setting]:
+    keep = {"baseline", "timestep", "integrator", "soil update", "combined", "quadrature"}
+    return [s for s in settings(True) if s.knob in keep] if not quick else \
+        [s for s in settings(True) if s.knob in {"baseline", "integrator", "soil update"}]
+
+
+# ---------------------------------------------------------------- report
+
+
+def _fmt(x: float) -> str:
+    return "—" if not math.isfinite(x) else (f"{x:.1e}" if x < 1e-3 else f"{x * 100:.2f} %")
+
+
+def table(outs: list[Outcome]) -> list[str]:
+    lines = ["| setting | knob | wall s per simulated s | peak soil force | peak joint torques | F/T stream (RMS) "
+             "| max tracking error (mrad) | |",
+             "|---|---|---|---|---|---|---|---|"]
+    for o in outs:
+        if not o.ok:
+            lines.append(f"| {o.setting.label} | {o.setting.knob} | — | — | — | — | — | **{o.status}** |")
+            continue
+        mark = "Pareto" if o.pareto else ""
+        if o.err > TOLERANCE:
+            mark += (", " if mark else "") + "> 1 %"
+        lines.append(f"| {o.setting.label} | {o.setting.knob} | {o.wall_per_sim_s:.4f} | {_fmt(o.err_soil)} | "
+                     f"{_fmt(o.err_tau)} | {_fmt(o.err_ft)} | {o.track_err_rad * 1e3:.3g} | {mark} |")
+    return lines
+
+
+def plot(results: dict[str, list[Outcome]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from twin.outputs.plots import save
+
+    fig, axes = plt.subplots(1, len(results), figsize=(6.5 * len(results), 4.6), squeeze=False)
+    knobs = sorted({o.setting.knob for outs in results.values() for o in outs})
+    colours = {k: f"C{i}" for i, k in enumerate(knobs)}
+    for ax, (name, outs) in zip(axes[0], results.items()):
+        for o in outs:
+            if not o.ok:
+                continue
+            ax.scatter(o.wall_per_sim_s, max(o.err, 1e-9), color=colours[o.setting.knob],
+                       edgecolor="k" if o.pareto else "none", s=60 if o.pareto else 30, zorder=3)
+        front = sorted((o for o in outs if o.pareto), key=lambda o: o.wall_per_sim_s)
+        ax.plot([o.wall_per_sim_s for o in front], [max(o.err, 1e-9) for o in front], "k--", lw=1, zorder=2)
+        for o in front:
+            ax.annotate(o.setting.label, (o.wall_per_sim_s, max(o.err, 1e-9)), fontsize=7,
+                        xytext=(4, 4), textcoords="offset points")
+        ax.axhline(TOLERANCE, color="r", lw=0.8, ls=":")
+        ax.set(xscale="log", yscale="log", xlabel="wall time per simulated second (s)",
+               ylabel="largest relative error vs reference", title=name)
+        ax.grid(alpha=0.3, which="both")
+    for k, c in colours.items():
+        axes[0][-1].scatter([], [], color=c, label=k)
+    axes[0][-1].legend(fontsize=8, loc="upper right")
+    save(fig, path)
+
+
+def machine() -> str:
+    cpu = platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import mujoco
+
+    return f"{cpu} ({__import__('os').cpu_count()} cores), Python {platform.python_version()}, mujoco {mujoco.__version__}"
+
+
+def bench_command(out_dir: Path, quick: bool = False, repeats: int | None = None, progress: bool = True) -> dict:
+    """Run the sweep on the paper scenes and the extremes; write speed-accuracy.md and its plot."""
+    t_start = time.perf_counter()
+    repeats = repeats or (1 if quick else 3)
+    scene_files = ["paper-earth"] if quick else ["paper-earth", "paper-mars"]
+    quick_changes = {"dig": {"omega_deg_s": 10.0}} if quick else {}
+    results: dict[str, list[Outcome]] = {}
+    lines = ["# Speed against accuracy", "",
+             f"Made by `twin bench{' --quick' if quick else ''}` on {machine()}; wall times are medians of "
+             f"{repeats} run(s) of each setting in the same process, errors against a converged reference run.",
+             "", __doc__.split("\n\n", 1)[1].strip(), ""]
+    summary: dict = {"scenes": {}, "extremes": {}}
+    ref_s = reference_setting(quick)
+    for name in scene_files:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SceneWarning)
+            scene = baseline(load_scene(ROOT / "scenes" / f"{name}.toml").replace(**quick_changes))
+        if progress:
+            print(f"{name}: reference run", file=sys.stderr, flush=True)
+        ref = run_trace(ref_s.apply(scene))
+        outs = evaluate_settings(scene, settings(quick), ref, repeats, progress)
+        results[name] = outs
+        best = fastest_within(outs)
+        base = next(o for o in outs if o.setting.knob == "baseline")
+        lines += [f"## {name}{' at ω = 10 °/s' if quick else ''}", "",
+                  f"Reference: {_describe(ref_s)}; {ref.sim_time_s:.1f} s simulated in {ref.wall_s[0]:.1f} s.", ""]
+        lines += table(outs)
+        lines += ["", f"Fastest setting within 1 % of the reference: **{best.setting.label if best else 'none'}**"
+                  + (f" ({best.wall_per_sim_s:.4f} s per simulated s, {base.wall_per_sim_s / best.wall_per_sim_s:.1f}×"
+                     f" faster than the baseline, largest error {_fmt(best.err)})." if best else "."), ""]
+        summary["scenes"][name] = {"fastest_within_1pct": best.setting.label if best else None,
+                                   "changes": best.setting.changes if best else None}
+    lines += ["## Numerical stability at the extremes", "",
+              "The same measures on scenes at the extremes of the parameters, each against its own reference "
+              f"({_describe(reference_setting(True))}). Corners with h0 = 0.1 m = r have no contact at all "
+              "(the soil model's tests check that they give zero force); ω = 1 °/s corners are five times "
+              "longer runs of the same physics and are left to the soil-model tests.", ""]
+    for label, changes in extremes(quick):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SceneWarning)
+            scene = baseline(load_scene(ROOT / "scenes" / "paper-earth.toml").replace(**changes))
+        if progress:
+            print(f"extreme {label}: reference run", file=sys.stderr, flush=True)
+        try:
+            ref = run_trace(reference_setting(True).apply(scene))
+        except Exception as e:  # noqa: BLE001 — reported, not hidden
+            lines += [f"### {label}", "", f"**Reference failed: {str(e).splitlines()[0]}**", ""]
+            summary["extremes"][label] = {"reference": f"failed: {e}"}
+            continue
+        outs = evaluate_settings(scene, extreme_settings(quick), ref, 1, progress)
+        failed = [o.setting.label for o in outs if not o.ok]
+        lines += [f"### {label}", ""] + table(outs) + [
+            "", "Failed (diverged, warned or non-finite): " + (", ".join(failed) if failed else "none") + ".", ""]
+        summary["extremes"][label] = {"failed": failed}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    png = out_dir / ("speed-accuracy-quick.png" if quick else "speed-accuracy.png")
+    plot(results, png)
+    lines += [f"![cost against error; Pareto front dashed; red: 1 %]({png.name})", "",
+              f"Whole command: {time.perf_counter() - t_start:.0f} s."]
+    md = out_dir / ("speed-accuracy-quick.md" if quick else "speed-accuracy.md")
+    from twin.outputs.files import atomic_path
+
+    with atomic_path(md) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+    summary["results"] = {k: [(o.setting.label, o.status, o.wall_per_sim_s, o.err, o.pareto) for o in v]
+                          for k, v in results.items()}
+    if progress:
+        print(f"wrote {md} and {png}", file=sys.stderr)
+    return summary
+
+
+def _describe(s: Setting) -> str:
+    m, si = s.changes["model"], s.changes["sim"]
+    return (f"order {m['quadrature_nodes']}, failure angle {m['failure_angle']}d, dt {si['timestep_s'] * 1e3:g} ms, "
+            f"{si['integrator']}, soil every step")

@@ -68,7 +68,8 @@ def main() -> int:
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--out", type=Path, default=Path("docs/bench-soil.md"))
     args = ap.parse_args()
-    base = SoilParams.from_scene(Scene())
+    # the order sweep at the default failure angle; the minimised angle is measured on its own below
+    base = SoilParams.from_scene(Scene().replace(model={"failure_angle": "default"}))
     theta = np.radians(np.arange(0.0, 180.0 + 1e-9, 0.5))
     one = np.radians(np.array([90.0]))
     conv = evaluate(replace(base, nodes=CONVERGED), theta)

@@ -125,12 +125,16 @@ def markdown(x: np.ndarray, base: Scene, sol) -> str:
     sc = scene_with(x, base)
     r = report(sc)
     mars = report(sc.replace(world={"gravity_m_s2": 3.71}))
+    th = np.radians(np.arange(0.0, 180.0001, 0.25))
+    e = evaluate(SoilParams.from_scene(sc), th).magnitude
+    m = evaluate(SoilParams.from_scene(sc.replace(world={"gravity_m_s2": 3.71})), th).magnitude
+    gap_peak, gap_end = float(e.max() - m[np.argmax(e)]), float(e[-1] - m[-1])
     lines = [
         "# Calibration of the parameters the seed leaves out",
         "",
         "Made by `python scripts/calibrate_soil.py` (scipy `least_squares`, bounded, six starts, weak priors at",
         "typical published values). The targets are the seed's own statements (spec §7) at 3 cm depth under 1 g",
-        "(h0 = 0.07 m, r = 0.1 m, φ = 41°, γ = 1480 kg/m³, default failure angle, 0.25° sampling).",
+        f"(h0 = 0.07 m, r = 0.1 m, φ = 41°, γ = 1480 kg/m³, failure angle: {base.model.failure_angle}, 0.25° sampling).",
         "",
         "## Values, rounded to 3 significant digits (in `scenes/paper-*.toml` and the scene defaults); residuals below are for these",
         "",
@@ -169,11 +173,12 @@ def markdown(x: np.ndarray, base: Scene, sol) -> str:
         "  A–C (entry to emergence) with F7 excluded, as the seed says it excluded F7.",
         "- Mars shares differ from Earth's (the cohesion, adhesion and Bekker terms do not scale with g): the",
         "  seed reports its shares only at 1 g.",
-        "- The seed says the Earth–Mars gap is most evident near the peak. With these values the gap at the peak",
-        "  (about 0.6 N) is smaller than on the C–D plateau (about 1.5 N): the plateau is the retained soil's weight",
+        f"- The seed says the Earth–Mars gap is most evident near the peak. With these values the gap at the peak",
+        f"  ({gap_peak:.2f} N) is {'smaller' if gap_peak < gap_end else 'larger'} than on the C–D plateau "
+        f"({gap_end:.2f} N): the plateau is the retained soil's weight",
         "  alone, which scales with g, while the digging force is dominated by g-insensitive terms (Bekker, c, c_a).",
-        "  Matching it would need a gravity-dependent share at the peak above what the 56/30/11 split allows.",
-        "- Under Mars gravity the resultant's peak moves to about 82.5°, outside ±5° of the deepest point.",
+        f"- Under Mars gravity the resultant's peak is at {mars.peak_theta_deg:.2f}°"
+        + (", outside ±5° of the deepest point." if abs(mars.peak_theta_deg - 90) > 5 else "."),
     ]
     return "\n".join(lines) + "\n"
 

@@ -8,7 +8,7 @@ from twin.scene import Scene
 from twin.soil import SoilParams, evaluate
 from twin.soil.reference import evaluate_adaptive
 
-P0 = SoilParams.from_scene(Scene())
+P0 = SoilParams.from_scene(Scene().replace(model={"failure_angle": "default"}))  # the reference's angle
 
 
 def test_fast_model_equals_adaptive_reference_at_high_order():

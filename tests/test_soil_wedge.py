@@ -108,7 +108,7 @@ def test_minimised_failure_angle_is_a_minimum():
     c = contact(th, P0.r_m, P0.h0_m, P0.l_m)
     sh = wall_shear(c, P0, P0.r_m)
     star = wedge(c, params(minimize_rho=True), sh)
-    ref = wedge(c, P0, sh)
+    ref = wedge(c, params(minimize_rho=False), sh)
     ok = star.valid & ref.valid
     assert ok.sum() > 20
     assert np.all((star.rho >= np.radians(1.0) - 1e-12) & (star.rho <= np.radians(89.0) + 1e-12))

@@ -1,0 +1,60 @@
+"""`twin bench` (issue 6): the sweep's bookkeeping, and the quick mode end to end."""
+
+import math
+
+import numpy as np
+import pytest
+
+from twin.bench import Outcome, Setting, Trace, bench_command, errors, fastest_within, mark_pareto, settings
+
+
+def trace(scale=1.0, t_end=2.0, dt=0.002):
+    t = np.arange(0.0, t_end, dt)
+    ft = np.column_stack([np.sin(t), 0 * t, 1 + np.cos(t), 0.1 * t, 0 * t, 0 * t]) * scale
+    tau = np.column_stack([50 + t, 8 + t, 1 + t, 0 * t, 0 * t, 0 * t]) * scale
+    return Trace(t, (np.abs(np.sin(t)) + 1) * scale, tau, ft, t_end, [1.0], 0.0)
+
+
+def test_errors_vanish_against_itself_and_scale_with_a_change():
+    ref = trace()
+    assert errors(ref, ref) == (0.0, 0.0, 0.0)
+    e = errors(ref, trace(scale=1.01))
+    assert all(0.005 < x < 0.02 for x in e), e
+    coarse = trace(dt=0.005)  # a different time grid compares on the common one
+    assert max(errors(ref, coarse)) < 1e-2
+
+
+def test_pareto_front_and_fastest_within():
+    S = Setting
+    outs = [Outcome(S("a", "k"), "ok", 1.0, 0.001, 0.001, 0.001),
+            Outcome(S("b", "k"), "ok", 0.5, 0.002, 0.002, 0.002),
+            Outcome(S("c", "k"), "ok", 0.6, 0.003, 0.003, 0.003),      # dominated by b
+            Outcome(S("d", "k"), "ok", 0.1, 0.5, 0.5, 0.5),
+            Outcome(S("e", "k"), "failed: diverged")]
+    marked = {o.setting.label: o.pareto for o in mark_pareto(outs)}
+    assert marked == {"a": True, "b": True, "c": False, "d": True, "e": False}
+    assert fastest_within(outs).setting.label == "b"
+    assert math.isnan(outs[-1].err)
+
+
+def test_every_knob_of_the_issue_is_swept():
+    knobs = {s.knob for s in settings(quick=False)}
+    assert {"quadrature", "failure angle", "timestep", "integrator", "soil update", "components"} <= knobs
+    labels = " ".join(s.label for s in settings(quick=False))
+    for word in ("0.25 ms", "5 ms", "euler", "rk4", "every", "table", "open loop", "without F7"):
+        assert word in labels
+
+
+@pytest.mark.slow
+def test_quick_bench_writes_its_table_and_plot(tmp_path):
+    summary = bench_command(tmp_path, quick=True, progress=False)
+    md = (tmp_path / "speed-accuracy-quick.md").read_text()
+    assert (tmp_path / "speed-accuracy-quick.png").stat().st_size > 10_000
+    for s in settings(quick=True):
+        assert s.label in md
+    assert "Pareto" in md
+    rows = summary["results"]["paper-earth"]
+    ok = [r for r in rows if r[1] == "ok"]
+    assert len(ok) >= len(rows) - 3
+    assert all(np.isfinite(r[2]) and r[2] > 0 for r in ok)
+    assert summary["scenes"]["paper-earth"]["fastest_within_1pct"] is not None

@@ -34,6 +34,7 @@ from twin.scene import COMPONENTS, Scene, SceneError, SceneWarning, load_scene
 ROOT = Path(__file__).resolve().parents[1]
 GRID_S = 0.01  # common time grid of the F/T comparison
 TOLERANCE = 0.01  # "within 1 % of the reference"
+REPEAT_BUDGET_S = 12.0  # repeat a setting's run (for the median) only while its runs took less than this
 
 
 @dataclass(frozen=True)
@@ -82,13 +83,14 @@ class Outcome:
 
 
 def run_trace(scene: Scene, repeats: int = 1) -> Trace:
-    """Run the twin ``repeats`` times (plans and models built once, outside the timing)."""
+    """Run the twin up to ``repeats`` times, fewer for slow settings (REPEAT_BUDGET_S); plans and models
+    are built once, outside the timing."""
     from twin.sim.loop import prepare, simulate
 
     prepared = prepare(scene)
     walls = []
     res = None
-    for _ in range(max(1, repeats)):
+    while len(walls) < max(1, repeats) and sum(walls) < REPEAT_BUDGET_S:
         t0 = time.perf_counter()
         res = simulate(scene, prepared=prepared)
         walls.append(time.perf_counter() - t0)
@@ -315,8 +317,9 @@ def bench_command(out_dir: Path, quick: bool = False, repeats: int | None = None
     quick_changes = {"dig": {"omega_deg_s": 10.0}} if quick else {}
     results: dict[str, list[Outcome]] = {}
     lines = ["# Speed against accuracy", "",
-             f"Made by `twin bench{' --quick' if quick else ''}` on {machine()}; wall times are medians of "
-             f"{repeats} run(s) of each setting in the same process, errors against a converged reference run.",
+             f"Made by `twin bench{' --quick' if quick else ''}` on {machine()}; wall times are medians of up to "
+             f"{repeats} runs of each setting in the same process (fewer once a setting's runs exceed "
+             f"{REPEAT_BUDGET_S:g} s), errors against a converged reference run.",
              "", __doc__.split("\n\n", 1)[1].strip(), ""]
     summary: dict = {"scenes": {}, "extremes": {}}
     ref_s = reference_setting(quick)

@@ -170,10 +170,38 @@ def test_table_mode_agrees_with_model():
     assert (err < 0.02 * np.abs(ref).max(axis=0) + 1e-3).all(), err
 
 
-def test_open_loop_and_every_k_run():
-    for extra in (["sim.soil_mode=open_loop"], ["sim.soil_every_steps=5"]):
-        res = simulate(fast_scene(*extra))
-        assert np.isfinite(res.ft).all() and np.abs(res.soil[:, 3]).max() > 1.0
+def test_every_k_steps_follows_the_closed_loop(run):
+    """Holding the soil wrench k steps changes the force by little: the soil model varies over degrees,
+    a step is 0.04°. Peak and the retained load during the lift (which once read a held row's zero axis
+    height) agree with the every-step closed loop within the table's own 2 % (test above)."""
+    ref = np.hypot(run[0].soil[:, 2], run[0].soil[:, 3])
+    for k in (5, 20):
+        res = simulate(fast_scene("sim.soil_mode=table", f"sim.soil_every_steps={k}"))
+        mag = np.hypot(res.soil[:, 2], res.soil[:, 3])
+        assert np.isfinite(res.ft).all()
+        assert abs(mag.max() - ref.max()) < 0.02 * ref.max(), k
+        assert abs(mag[-1] - ref[-1]) < 0.02 * ref[-1], k
+
+
+def test_open_loop_applies_the_planned_soil_and_runs_in_rollout(run):
+    """open_loop: the soil of the planned pose, exactly; the physics in mujoco.rollout. It differs from
+    the closed loop only through the tracking error (the soil load is not in the feedforward, so the
+    axis sags by ~0.5 mm under kp, and the retained weight W(h0) with it, by about 2 %)."""
+    scene = fast_scene("sim.soil_mode=open_loop")
+    res = simulate(scene)
+    sf = evaluate(SoilParams.from_scene(scene), res.plan.theta, np.full(len(res.t), res.plan.arc.h0))
+    assert np.allclose(res.soil[:, 2:4], sf.F, rtol=1e-12, atol=1e-12)
+    assert np.isfinite(res.ft).all() and np.isfinite(res.q).all()
+    closed = run[0]
+    assert np.abs(res.q - closed.q).max() < 2e-3                         # same motion within the tracking error
+    assert np.abs(res.ft[:, :3] - closed.ft[:, :3]).max() < 0.1 * np.abs(closed.ft[:, :3]).max()
+    # rollout's state after step k is the loop's state at k+1: the controller law holds row by row
+    law = res.controller.clip(res.controller.base - res.controller.kp * res.q - res.controller.kd * res.qd)
+    assert np.array_equal(law, res.tau)
+    # the same steps through the Python loop: rollout is the same physics, step for step
+    py = simulate(scene, use_rollout=False)
+    assert np.abs(py.q - res.q).max() < 1e-10 and np.abs(py.qd - res.qd).max() < 1e-9
+    assert np.abs(py.ft - res.ft).max() < 1e-9 and np.abs(py.tau - res.tau).max() < 1e-8
 
 
 def test_unreachable_arc_fails_cleanly(tmp_path, capsys):

@@ -65,7 +65,7 @@ def test_plan_cli_writes_files(tmp_path, capsys):
     for key in ("stage_times_s", "axis_origin_m", "arc_frame_R", "limits", "max_ik_residual",
                 "max_path_deviation", "scene_sha256", "versions", "stop_distance_deg"):
         assert key in meta
-    assert set(meta["versions"]) == {"mujoco", "pin", "ruckig", "numpy"}
+    assert set(meta["versions"]) == {"mujoco", "pin", "ruckig", "numpy", "scipy"}
     assert (out / "plan.png").read_bytes()[:4] == b"\x89PNG"
     assert not list(out.glob("*.tmp"))
 

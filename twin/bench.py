@@ -19,7 +19,6 @@ marked as such, with the reason. Settings on the Pareto front of (cost, largest 
 from __future__ import annotations
 
 import math
-import platform
 import statistics
 import sys
 import time
@@ -29,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from twin.outputs.provenance import machine
 from twin.scene import COMPONENTS, Scene, SceneError, SceneWarning, load_scene
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -137,17 +137,17 @@ def settings(quick: bool) -> list[Setting]:
     """The knobs of issue 6, one at a time from the baseline, then combined candidates."""
     S = Setting
     out = [S("baseline (closed loop, 2 ms, implicitfast, order 8)", "baseline")]
-    orders = (4, 16) if quick else (2, 4, 16)
+    orders = (4,) if quick else (2, 4, 16)
     out += [S(f"quadrature order {n}", "quadrature", {"model": {"quadrature_nodes": n}}) for n in orders]
     out += [S("failure angle minimised", "failure angle", {"model": {"failure_angle": "minimize"}})]
-    steps = (0.001, 0.005) if quick else (0.00025, 0.0005, 0.001, 0.004, 0.005)
+    steps = (0.005,) if quick else (0.00025, 0.0005, 0.001, 0.004, 0.005)
     out += [S(f"timestep {dt * 1e3:g} ms", "timestep", {"sim": {"timestep_s": dt}}) for dt in steps]
     out += [S(f"integrator {i}", "integrator", {"sim": {"integrator": i}}) for i in ("euler", "rk4")]
     every = (10,) if quick else (5, 20, 100)
     out += [S(f"soil every {k} steps", "soil update", {"sim": {"soil_every_steps": k}}) for k in every]
     out += [S("soil table (θ, h0), interpolated", "soil update", {"sim": {"soil_mode": "table"}}),
             S("soil open loop from the plan", "soil update", {"sim": {"soil_mode": "open_loop"}})]
-    drop = ("F3",) if quick else COMPONENTS
+    drop = () if quick else COMPONENTS
     for name in drop:
         keep = [c for c in COMPONENTS if c != name]
         out.append(S(f"without {name}", "components", {"model": {"components": keep}}))
@@ -293,20 +293,6 @@ def plot(results: dict[str, list[Outcome]], path: Path) -> None:
         axes[0][-1].scatter([], [], color=c, label=k)
     axes[0][-1].legend(fontsize=8, loc="upper right")
     save(fig, path)
-
-
-def machine() -> str:
-    cpu = platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    import mujoco
-
-    return f"{cpu} ({__import__('os').cpu_count()} cores), Python {platform.python_version()}, mujoco {mujoco.__version__}"
 
 
 def bench_command(out_dir: Path, quick: bool = False, repeats: int | None = None, progress: bool = True) -> dict:

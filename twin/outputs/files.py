@@ -37,6 +37,12 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         raise
 
 
+def write_bytes(path: str | Path, data: bytes) -> None:
+    """Write bytes whole or not at all."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+
+
 def write_csv(path: str | Path, columns: Mapping[str, Sequence | np.ndarray], fmt: str = "%.9g") -> None:
     """Write named columns of equal length as CSV; numeric columns must be finite."""
     names = list(columns)

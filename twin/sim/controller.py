@@ -10,9 +10,10 @@ to a plain motor's ctrl) the wrist joints are unstable at dt = 2 ms: wrist_3 car
 sensor and scoop, so kd·dt/I ≫ 2 and the loop rang at its ±28 N·m limit for the whole dig
 (measured: 18593 of 19200 steps saturated, 0.07 rad error). The UR5's motors are therefore
 made affine actuators in the compiled model (:meth:`Controller.configure`): force =
-ctrl − kd·q̇, clamped at ±TORQUE_LIMITS_NM by MuJoCo's forcerange, with ctrl = base(k) − kp q
-written by the loop. ``implicitfast`` integrates the −kd·q̇ term implicitly (it includes
-actuator velocity derivatives), which is stable for any kd. The applied torque is
+ctrl − kp·q − kd·q̇, clamped at ±TORQUE_LIMITS_NM by MuJoCo's forcerange, with ctrl = base(k)
+written by the loop (a copy of a precomputed row: the whole law runs inside MuJoCo, and an
+open-loop run can go to ``mujoco.rollout``). ``implicitfast`` integrates the −kd·q̇ term
+implicitly (it includes actuator velocity derivatives), which is stable for any kd. The applied torque is
 ``data.actuator_force`` (gear 1). MuJoCo's ``data.qacc`` stays the explicit acceleration
 M⁻¹(τ + Jᵀf − c) (the implicit correction only enters the velocity update), so
 rnea(q, q̇, q̈, f_ext) = τ holds exactly (tests/test_sim.py, ~1e-14).
@@ -56,7 +57,7 @@ class Controller:
         return Controller(kp, kd, ff, np.ascontiguousarray(base), np.asarray(TORQUE_LIMITS_NM, dtype=float))
 
     def configure(self, model) -> None:
-        """Motors → affine actuators: force = ctrl − kd q̇, clamped at ±limit (module docstring)."""
+        """Motors → affine actuators: force = ctrl − kp q − kd q̇, clamped at ±limit (module docstring)."""
         import mujoco
 
         model.actuator_gaintype[:] = int(mujoco.mjtGain.mjGAIN_FIXED)
@@ -64,6 +65,7 @@ class Controller:
         model.actuator_gainprm[:, 0] = 1.0
         model.actuator_biastype[:] = int(mujoco.mjtBias.mjBIAS_AFFINE)
         model.actuator_biasprm[:, :] = 0.0
+        model.actuator_biasprm[:, 1] = -self.kp
         model.actuator_biasprm[:, 2] = -self.kd
         model.actuator_ctrllimited[:] = 0
         model.actuator_forcelimited[:] = 1

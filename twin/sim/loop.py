@@ -11,7 +11,8 @@ F/T reading of the same step, so ``rnea(q, q̇, q̈, fext) = τ`` holds row by r
   * ``closed_loop`` — the full soil model every ``soil_every_steps`` steps (wrench held between);
   * ``table`` — a (θ, h0) grid built once, bilinear lookup per evaluation;
   * ``open_loop`` — the soil of the *planned* θ and h0, precomputed for all steps with the
-    planned kinematics (no soil work in the loop).
+    planned kinematics; with nothing left to decide per step, ``mujoco.rollout`` runs the
+    physics in C (q̈ is then the integrator's effective acceleration).
 During the lift D–E the soil still acts at the actual θ with h0 frozen at its value at D: the
 retained soil's weight (F7) rides along (the model's W depends on h0, and would vanish
 if the raised axis height were used).
@@ -102,11 +103,36 @@ def _planned_wrench(model, plan, params, R_A, h0) -> tuple[np.ndarray, np.ndarra
     return soil, np.ascontiguousarray(np.hstack([Fw, Tw]))
 
 
+def _rollout_open_loop(model, d, ctrl_rows: np.ndarray, xfrc_scoop: np.ndarray, bid: int):
+    """open_loop: every input is known ahead (ctrl rows, the scoop's xfrc rows), so ``mujoco.rollout``
+    runs all steps in C. Returns (q, q̇ at t_k, q̈, sensordata at step k). q̈ is the integrator's
+    effective acceleration (q̇_{k+1} − q̇_k)/dt, not data.qacc (rollout does not return it)."""
+    from mujoco import rollout
+
+    n = ctrl_rows.shape[0]
+    spec_s = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    init = np.empty(mujoco.mj_stateSize(model, spec_s))
+    mujoco.mj_getState(model, d, init, spec_s)
+    spec_c = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
+    control = np.zeros((1, n, model.nu + 6 * model.nbody))
+    control[0, :, :model.nu] = ctrl_rows
+    control[0, :, model.nu + 6 * bid:model.nu + 6 * bid + 6] = xfrc_scoop
+    state, sens = rollout.rollout(model, d, init[None], control, control_spec=spec_c)
+    nq, nv = model.nq, model.nv
+    after = state[0]
+    q = np.vstack([init[1:1 + nq], after[:-1, 1:1 + nq]])
+    qd_all = np.vstack([init[1 + nq:1 + nq + nv], after[:, 1 + nq:1 + nq + nv]])
+    qd = qd_all[:-1]
+    qacc = np.diff(qd_all, axis=0) / model.opt.timestep
+    return q, qd, qacc, sens[0].copy()
+
+
 def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = False,
-             prepared=None) -> LoopResult:
+             prepared=None, use_rollout: bool = True) -> LoopResult:
     """Run the twin over the whole plan. ``ideal``: q, q̇ set to the plan before every step
     (perfect tracking; tests). Raises RunError (via :mod:`twin.sim.faults`) on a non-finite
-    soil wrench or a MuJoCo bad-state warning, naming the step and θ."""
+    soil wrench or a MuJoCo bad-state warning, naming the step and θ. ``use_rollout=False`` runs an
+    open-loop scene through the Python loop too (the cross-check of the rollout path)."""
     t_prep = time.perf_counter()
     plan, model, _pin, ctrl = prepared if prepared is not None else prepare(scene, plan)
     params = SoilParams.from_scene(scene)
@@ -148,7 +174,6 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
     sxmat, sxpos, xipos = d.site_xmat[sid], d.site_xpos[sid], d.xipos[bid]
     xf = d.xfrc_applied[bid]
     tmp = np.empty(6)
-    nkp, kd = -ctrl.kp, ctrl.kd
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = R_A.tolist()
     o0, o1, o2 = origin.tolist()
     warn = F.warning_stats(d)
@@ -170,9 +195,17 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
         bar = tqdm(total=n, unit="step", file=sys.stderr, desc=f"twin run {scene.name}", mininterval=0.5)
     chunk = 2000
     t_loop = time.perf_counter()
+    if open_loop and use_rollout and not ideal:
+        q_log[:], qd_log[:], qa_log[:], ft_log[:] = _rollout_open_loop(model, d, ctrl.base, planned[1], bid)
+        tc_log[:] = ctrl.clip(ctrl.base - ctrl.kp * q_log - ctrl.kd * qd_log)  # what the actuators applied
+        if w0.number or w1.number or w2.number or w3.number:
+            raise F.fault(n - 1, (n - 1) * dt, float(plan.theta[-1]), f"MuJoCo warning {F.describe_warnings(d)}")
+        n_loop = 0
+    else:
+        n_loop = n
     th = float(plan.theta[0])
-    for k0 in range(0, n, chunk):
-        for k in range(k0, min(k0 + chunk, n)):
+    for k0 in range(0, n_loop, chunk):
+        for k in range(k0, min(k0 + chunk, n_loop)):
             if ideal:
                 qpos[:] = pq_rows[k]
                 qvel[:] = pqd_rows[k]
@@ -210,8 +243,7 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
                 s = soil_log[k]
                 s[0], s[1], s[2], s[3], s[4] = th, hh, fx, fz, mm
                 evaluated[k] = True
-            np.multiply(qpos, nkp, out=dctrl)
-            np.add(dctrl, base_rows[k], out=dctrl)
+            dctrl[:] = base_rows[k]  # the actuators apply base − kp q − kd q̇ (twin.sim.controller)
             step2(model, d)
             if w0.number or w1.number or w2.number or w3.number:
                 raise F.fault(k, k * dt, th, f"MuJoCo warning {F.describe_warnings(d)}")
@@ -219,7 +251,7 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
             ft_rows[k][:] = sens
             tc_rows[k][:] = act
         if bar is not None:
-            bar.update(min(k0 + chunk, n) - k0)
+            bar.update(min(k0 + chunk, n_loop) - k0)
     loop_wall = time.perf_counter() - t_loop
     if bar is not None:
         bar.close()

@@ -1,7 +1,6 @@
 """``twin plan SCENE --out DIR``: plan.csv, plan.json, plan.png (issue 4; interfaces.md).
 
-Every file is written atomically (a temporary file in DIR, then ``os.replace``) and
-never contains NaN.
+Every file is written atomically (:mod:`twin.outputs.files`) and never contains NaN.
 """
 
 from __future__ import annotations
@@ -9,14 +8,13 @@ from __future__ import annotations
 import io
 import json
 import math
-import os
-import tempfile
-from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
 
 from twin.cli import RunError
+from twin.outputs.files import write_bytes
+from twin.outputs.provenance import versions
 from twin.scene import Scene
 from twin.trajectory.plan import Plan, plan_scene
 
@@ -24,21 +22,6 @@ CSV_COLUMNS = (["t_s", "theta_deg", "stage"] + [f"q{i}" for i in range(1, 7)]
                + [f"qd{i}" for i in range(1, 7)] + [f"qdd{i}" for i in range(1, 7)])
 #: Printed precision: t to 0.1 µs, θ in degrees and every joint value to 1e-9 (rad, rad/s, rad/s²).
 CSV_DECIMALS = 9
-
-
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file in the same directory and ``os.replace``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def plan_csv(plan: Plan) -> bytes:
@@ -53,16 +36,6 @@ def plan_csv(plan: Plan) -> bytes:
         vals = [fmt % v for v in row]
         lines.append(",".join([f"{row[0]:.7f}", vals[1], st] + vals[2:]))
     return ("\n".join(lines) + "\n").encode()
-
-
-def _versions() -> dict[str, str]:
-    out = {}
-    for dist, key in (("mujoco", "mujoco"), ("pin", "pin"), ("ruckig", "ruckig"), ("numpy", "numpy")):
-        try:
-            out[key] = version(dist)
-        except Exception:  # noqa: BLE001 - a missing distribution is reported, not fatal
-            out[key] = "unknown"
-    return out
 
 
 def plan_summary(plan: Plan, scene: Scene) -> dict:
@@ -104,7 +77,7 @@ def plan_summary(plan: Plan, scene: Scene) -> dict:
         "min_jacobian_singular_value": min(p.sigma_min for p in plan._paths()),
         "min_joint_limit_margin_rad": min(p.limit_margin_rad for p in plan._paths()),
         "ik_samples": {"arc": int(len(plan.ik.arc.u)), "lift": 0 if plan.ik.lift is None else int(len(plan.ik.lift.u))},
-        "versions": _versions(),
+        "versions": versions(),
     }
 
 
@@ -143,11 +116,11 @@ def plan_png(plan: Plan) -> bytes:
 def write_plan(plan: Plan, scene: Scene, out_dir: Path, png: bool = True) -> None:
     """Write plan.csv, plan.json and (optionally) plan.png into ``out_dir``."""
     out_dir = Path(out_dir)
-    write_atomic(out_dir / "plan.csv", plan_csv(plan))
+    write_bytes(out_dir / "plan.csv", plan_csv(plan))
     text = json.dumps(plan_summary(plan, scene), indent=2, allow_nan=False)
-    write_atomic(out_dir / "plan.json", (text + "\n").encode())
+    write_bytes(out_dir / "plan.json", (text + "\n").encode())
     if png:
-        write_atomic(out_dir / "plan.png", plan_png(plan))
+        write_bytes(out_dir / "plan.png", plan_png(plan))
 
 
 def plan_command(scene: Scene, out_dir: Path) -> None:

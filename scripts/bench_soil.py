@@ -12,7 +12,6 @@ a time. Also: the minimised failure angle and each component alone, at the defau
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
 import sys
 import time
@@ -21,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from twin.outputs.provenance import machine
 from twin.scene import COMPONENTS, Scene
 from twin.soil import SoilParams, evaluate
 from twin.soil.reference import evaluate_adaptive
@@ -49,18 +49,6 @@ def rel_error(sf_f, sf_M, ref_f, ref_M) -> float:
             if peak > 0:
                 errs.append(np.abs(a - b).max() / peak)
     return float(max(errs))
-
-
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{cpu}, Python {platform.python_version()}, numpy {np.__version__}"
 
 
 def main() -> int:

@@ -92,8 +92,13 @@ def main():
     ap.add_argument("--out", type=Path, default=Path("docs/bench-twin.md"))
     a = ap.parse_args()
     rows = []
-    for mode in ("closed_loop", "table", "open_loop"):
-        scene = load_scene(a.scene, [*a.overrides, f"sim.soil_mode={mode}"])
+    variants = (("closed_loop", ["sim.soil_mode=closed_loop", "sim.soil_every_steps=1"]),
+                ("closed_loop, held 20 steps (rollout)", ["sim.soil_mode=closed_loop", "sim.soil_every_steps=20"]),
+                ("table", ["sim.soil_mode=table", "sim.soil_every_steps=1"]),
+                ("table, held 20 steps (rollout)", ["sim.soil_mode=table", "sim.soil_every_steps=20"]),
+                ("open_loop (rollout)", ["sim.soil_mode=open_loop"]))
+    for mode, sets in variants:
+        scene = load_scene(a.scene, [*a.overrides, *sets])
         prep = prepare(scene)
         twin_t, bare_t, bare_c = [], [], []
         for _ in range(a.repeats):
@@ -114,6 +119,9 @@ def main():
                      f"{p['soil']:.1f} | {p['controller']:.1f} | {p['logging']:.1f} | {rest:.1f} |")
     table = "\n".join(lines)
     print(table)
+    within = [r[0] for r in rows if r[5] <= 2.0]
+    verdict = ("Reached by: " + ", ".join(within) + "." if within else "Not reached by any variant.")
+    from twin.sim.loop import ROLLOUT_MIN_HOLD as hold
     doc = f"""# Cost of a twin step against a bare mj_step (issue 5)
 
 `python scripts/bench_twin.py --scene {a.scene} {' '.join('--set ' + s for s in a.overrides)}` — medians of
@@ -123,11 +131,13 @@ the remainder (Python per-step overhead of the loop itself).
 
 {table}
 
-Target: twin step within 2× the bare step. Reached only where it is reachable: the bare step of this
-6-DoF, contact-free model costs a few µs, the same order as a handful of Python-level calls, so the
-Python loop (views created once, preallocated logs, plain-float pose and wrench algebra, in-place numpy
-for the controller) stays several times the bare step even without any soil work; the closed-loop
-reference is dominated by the soil model (one `evaluate` call ≈ 300 µs).
+Target: twin step within 2× the bare step. {verdict}
+
+Every step in Python (the first and third rows) costs the per-step Python overhead on top of the
+bare step: two calls (mj_step1, mj_step2), the pose → θ, h0 algebra, the soil lookup, the logging
+row copies; in the closed loop the soil model itself (one `evaluate` ≈ 300–550 µs) dominates. With the
+wrench held k steps (`sim.soil_every_steps`, k ≥ {hold}) the held steps go to `mujoco.rollout` in C,
+and open loop runs wholly there; `twin bench` measures what holding costs in accuracy.
 """
     a.out.write_text(doc)
 

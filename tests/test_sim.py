@@ -176,11 +176,17 @@ def test_every_k_steps_follows_the_closed_loop(run):
     height) agree with the every-step closed loop within the table's own 2 % (test above)."""
     ref = np.hypot(run[0].soil[:, 2], run[0].soil[:, 3])
     for k in (5, 20):
-        res = simulate(fast_scene("sim.soil_mode=table", f"sim.soil_every_steps={k}"))
+        scene = fast_scene("sim.soil_mode=table", f"sim.soil_every_steps={k}")
+        res = simulate(scene)
         mag = np.hypot(res.soil[:, 2], res.soil[:, 3])
         assert np.isfinite(res.ft).all()
         assert abs(mag.max() - ref.max()) < 0.02 * ref.max(), k
         assert abs(mag[-1] - ref[-1]) < 0.02 * ref[-1], k
+        if k >= 10:  # held steps ran in mujoco.rollout: the same physics as the Python loop, step for step
+            py = simulate(scene, use_rollout=False)
+            assert np.abs(py.q - res.q).max() < 1e-10 and np.abs(py.ft - res.ft).max() < 1e-9
+            assert np.array_equal(py.evaluated, res.evaluated)
+            assert np.abs(py.soil - res.soil).max() < 1e-9
 
 
 def test_open_loop_applies_the_planned_soil_and_runs_in_rollout(run):

@@ -127,6 +127,45 @@ def _rollout_open_loop(model, d, ctrl_rows: np.ndarray, xfrc_scoop: np.ndarray, 
     return q, qd, qacc, sens[0].copy()
 
 
+#: Hold the soil wrench for at least this many steps and the steps between evaluations go to
+#: ``mujoco.rollout`` (a call costs ~30 µs, ~10 bare steps: below this the Python loop is faster).
+ROLLOUT_MIN_HOLD = 10
+
+
+def _rollout_held(model, d, base: np.ndarray, every: int, soil_at, logs) -> None:
+    """Closed loop with the soil wrench held ``every`` steps: evaluate the soil at the actual pose,
+    then ``mujoco.rollout`` the held steps in C; repeat. ``soil_at(k)`` returns the scoop's xfrc row
+    from the pose in ``d`` (kinematics current). Fills the q, q̇, q̈ (effective), F/T logs."""
+    from mujoco import rollout
+
+    q_log, qd_log, qa_log, ft_log = logs
+    n, nq, nv, nu = base.shape[0], model.nq, model.nv, model.nu
+    spec_s = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    spec_c = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED)
+    bid = soil_at.body
+    state = np.empty(mujoco.mj_stateSize(model, spec_s))
+    control = np.zeros((1, every, nu + 6 * model.nbody))
+    xcol = slice(nu + 6 * bid, nu + 6 * bid + 6)
+    qd_next = None
+    for k0 in range(0, n, every):
+        m = min(every, n - k0)
+        mujoco.mj_getState(model, d, state, spec_s)
+        mujoco.mj_kinematics(model, d)
+        control[0, :m, :nu] = base[k0:k0 + m]
+        control[0, :m, xcol] = soil_at(k0)
+        out, sens = rollout.rollout(model, d, state[None], control[:, :m], control_spec=spec_c)
+        q_log[k0] = state[1:1 + nq]
+        qd_log[k0] = state[1 + nq:1 + nq + nv]
+        q_log[k0 + 1:k0 + m] = out[0, :m - 1, 1:1 + nq]
+        qd_log[k0 + 1:k0 + m] = out[0, :m - 1, 1 + nq:1 + nq + nv]
+        ft_log[k0:k0 + m] = sens[0]
+        mujoco.mj_setState(model, d, out[0, m - 1], spec_s)
+        qd_next = out[0, m - 1, 1 + nq:1 + nq + nv]
+        soil_at.check(k0 + m - 1)
+    qa_log[:-1] = np.diff(qd_log, axis=0) / model.opt.timestep
+    qa_log[-1] = (qd_next - qd_log[-1]) / model.opt.timestep
+
+
 def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = False,
              prepared=None, use_rollout: bool = True) -> LoopResult:
     """Run the twin over the whole plan. ``ideal``: q, q̇ set to the plan before every step
@@ -195,14 +234,40 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
         bar = tqdm(total=n, unit="step", file=sys.stderr, desc=f"twin run {scene.name}", mininterval=0.5)
     chunk = 2000
     t_loop = time.perf_counter()
+    n_loop = n
     if open_loop and use_rollout and not ideal:
         q_log[:], qd_log[:], qa_log[:], ft_log[:] = _rollout_open_loop(model, d, ctrl.base, planned[1], bid)
-        tc_log[:] = ctrl.clip(ctrl.base - ctrl.kp * q_log - ctrl.kd * qd_log)  # what the actuators applied
+        n_loop = 0
+    elif every >= ROLLOUT_MIN_HOLD and use_rollout and not ideal:
+        def soil_at(k):
+            """The scoop's xfrc row from the pose in d (kinematics current), logged at step k."""
+            nonlocal h_D, h_last
+            th, hh = W.pose_to_theta_h0(R_A, origin, h0, d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid])
+            if k >= k_D:
+                h_D = h_last if h_D is None else h_D
+                hh = h_D
+            h_last = hh
+            fx, fz, mm = point(th, hh)
+            if not isfinite(fx + fz + mm):
+                raise F.fault(k, k * dt, th, f"soil wrench is not finite (Fx={fx}, Fz={fz}, M={mm})")
+            soil_log[k] = th, hh, fx, fz, mm
+            evaluated[k] = True
+            soil_at.theta = th
+            return W.axis_to_com(R_A, fx, fz, mm, d.site_xpos[sid], d.xipos[bid])
+
+        def check(k):
+            if w0.number or w1.number or w2.number or w3.number:
+                raise F.fault(k, k * dt, soil_at.theta, f"MuJoCo warning {F.describe_warnings(d)}")
+            if bar is not None:
+                bar.update(min(every, n - bar.n))
+
+        soil_at.body, soil_at.check = bid, check
+        _rollout_held(model, d, ctrl.base, every, soil_at, (q_log, qd_log, qa_log, ft_log))
+        n_loop = 0
+    if n_loop == 0:  # the actuators applied the clipped law (twin.sim.controller)
+        tc_log[:] = ctrl.clip(ctrl.base - ctrl.kp * q_log - ctrl.kd * qd_log)
         if w0.number or w1.number or w2.number or w3.number:
             raise F.fault(n - 1, (n - 1) * dt, float(plan.theta[-1]), f"MuJoCo warning {F.describe_warnings(d)}")
-        n_loop = 0
-    else:
-        n_loop = n
     th = float(plan.theta[0])
     for k0 in range(0, n_loop, chunk):
         for k in range(k0, min(k0 + chunk, n_loop)):

@@ -157,10 +157,16 @@ def settings(quick: bool) -> list[Setting]:
     combos = [("minimised, table", {"model": mini, "sim": {"soil_mode": "table"}}),
               ("minimised, table, 4 ms", {"model": mini, "sim": {"soil_mode": "table", "timestep_s": 0.004}}),
               ("minimised, table, 5 ms", {"model": mini, "sim": {"soil_mode": "table", "timestep_s": 0.005}}),
-              ("minimised, open loop, 5 ms", {"model": mini, "sim": {"soil_mode": "open_loop", "timestep_s": 0.005}})]
+              ("minimised, open loop, 5 ms", {"model": mini, "sim": {"soil_mode": "open_loop", "timestep_s": 0.005}}),
+              ("minimised, table, every 20 steps, 4 ms", {
+                  "model": mini, "sim": {"soil_mode": "table", "soil_every_steps": 20, "timestep_s": 0.004}})]
     if not quick:
         combos += [("minimised, open loop", {"model": mini, "sim": {"soil_mode": "open_loop"}}),
                    ("minimised, every 20 steps", {"model": mini, "sim": {"soil_every_steps": 20}}),
+                   ("minimised, table, every 20 steps", {"model": mini,
+                                                         "sim": {"soil_mode": "table", "soil_every_steps": 20}}),
+                   ("minimised, table, every 10 steps, 4 ms", {
+                       "model": mini, "sim": {"soil_mode": "table", "soil_every_steps": 10, "timestep_s": 0.004}}),
                    ("minimised, table, 4 ms, order 4", {"model": {**mini, "quadrature_nodes": 4},
                                                         "sim": {"soil_mode": "table", "timestep_s": 0.004}}),
                    ("minimised, table, 4 ms, without F3, F4", {

@@ -192,3 +192,16 @@ def test_vanishing_depth_is_finite_and_vanishes():
     peaks = [check_stable(replace(P0, h0_m=P0.r_m - eps)).magnitude.max() for eps in (1e-3, 1e-6, 1e-9, 1e-12)]
     assert all(b < 0.1 * a for a, b in zip(peaks, peaks[1:])), peaks
     assert peaks[-1] < 1e-6
+
+
+def test_paper_scene_reproduces_the_seeds_shares():
+    """Seed §4.3 (spec §7): over the digging interval F1 ≈ 56 %, F5 ≈ 30 %, F2 ≈ 11 % (±3 points) of the
+    summed mean magnitudes of F1–F6; F3, F4, F6 each below 0.2 N at 3 cm (docs/calibration.md)."""
+    sf = evaluate_scene(EARTH, THETA)
+    mag = np.hypot(sf.f[..., 0], sf.f[..., 1])
+    dig = (sf.contact.stage == 1) | (sf.contact.stage == 2)
+    means = mag[dig, :6].mean(axis=0)
+    share = means / means.sum()
+    for k, target in ((0, 0.56), (4, 0.30), (1, 0.11)):
+        assert abs(share[k] - target) <= 0.03, (k + 1, share[k])
+    assert mag[:, [2, 3, 5]].max() < 0.2

@@ -187,7 +187,7 @@ def evaluate_settings(scene: Scene, setts: list[Setting], ref: Trace, repeats: i
 
 
 def evaluate_setting(scene: Scene, s: Setting, ref: Trace, repeats: int) -> Outcome:
-    from twin.cli import RunError
+    from twin.errors import RunError
 
     try:
         with warnings.catch_warnings():

@@ -11,11 +11,8 @@ import sys
 import warnings
 from pathlib import Path
 
+from twin.errors import RunError
 from twin.scene import SceneError, SceneWarning, load_scene
-
-
-class RunError(RuntimeError):
-    """A run failed (unreachable arc, diverged simulation): exit status 1."""
 
 
 class _Parser(argparse.ArgumentParser):

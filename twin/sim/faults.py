@@ -3,7 +3,7 @@
 MuJoCo resets the state by itself after a bad-acceleration warning unless ``mjDSBL_AUTORESET``
 is set; :func:`arm_for_faults` sets it so that a diverged run is seen. The loop reads the
 warning counters of bad qpos / qvel / qacc / ctrl after every step and stops with
-:class:`twin.cli.RunError` naming the step, the time, θ and the warning.
+:class:`twin.errors.RunError` naming the step, the time, θ and the warning.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import math
 
 import mujoco
 
-from twin.cli import RunError
+from twin.errors import RunError
 
 WATCHED = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
            mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADCTRL)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from twin.cli import RunError
+from twin.errors import RunError
 from twin.outputs.files import write_bytes
 from twin.outputs.provenance import versions
 from twin.scene import Scene

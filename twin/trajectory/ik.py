@@ -8,7 +8,7 @@ few seeds (:func:`seed_candidates`, :func:`start_configuration`: the one farthes
 from singularities over a coarse pass of the arc). Each sample is checked for
 convergence, joint limits (with :data:`LIMIT_MARGIN_RAD`) and singularity (smallest
 singular value of the 6×6 Jacobian below :data:`SIGMA_MIN`); failures raise
-:class:`twin.cli.RunError` naming θ (or the lift height) and the joint.
+:class:`twin.errors.RunError` naming θ (or the lift height) and the joint.
 
 The joint path between samples is a cubic spline ``q(θ)`` (scipy); :func:`solve_path`
 measures how far the spline's forward kinematics leaves the exact pose at the
@@ -26,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
-from twin.cli import RunError
+from twin.errors import RunError
 from twin.trajectory.arc import Arc
 
 FRAME = "scoop_axis"

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from twin.cli import RunError
+from twin.errors import RunError
 from twin.scene import Scene
 from twin.trajectory.arc import Arc, arc_from_scene
 from twin.trajectory.ik import ArcIK, solve_arc

@@ -259,3 +259,31 @@ def test_mujoco_warning_is_reported_not_reset(tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err
     assert "step 500" in err and "mjWARN_BADQACC" in err
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_axis_below_the_soil_surface_fails_naming_the_step(tmp_path, capsys, monkeypatch):
+    """If tracking fails so badly that the dig axis goes below the soil surface, the soil model has no
+    meaning there (spec §2 needs h0 > 0): the run stops with exit 1 instead of writing numbers."""
+    from twin.sim import wrench
+
+    real = wrench.pose_to_theta_h0
+    calls = []
+
+    def sagging(*a):
+        th, hh = real(*a)
+        calls.append(1)
+        return th, (hh if len(calls) < 30 else -0.01)
+
+    monkeypatch.setattr(wrench, "pose_to_theta_h0", sagging)
+    out = tmp_path / "out"
+    rc = main(["run", "scenes/paper-earth.toml", "--out", str(out), "--no-rerun", "--no-progress",
+               *[f"--set={s}" for s in (*FAST, "sim.soil_mode=table", "sim.soil_every_steps=20")]])
+    err = capsys.readouterr().err
+    assert rc == 1 and "below the soil surface" in err and "step 580" in err
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_soil_model_refuses_an_axis_in_the_soil():
+    p = SoilParams.from_scene(load_scene("scenes/paper-earth.toml"))
+    with pytest.raises(ValueError, match="h0 must be > 0"):
+        evaluate(p, np.array([1.0, 1.5]), np.array([0.07, -0.001]))

@@ -160,8 +160,17 @@ def settings(quick: bool) -> list[Setting]:
               ("minimised, open loop, 5 ms", {"model": mini, "sim": {"soil_mode": "open_loop", "timestep_s": 0.005}}),
               ("minimised, table, every 20 steps, 4 ms", {
                   "model": mini, "sim": {"soil_mode": "table", "soil_every_steps": 20, "timestep_s": 0.004}})]
+    combos += [("minimised, table, every 20 steps, 1 ms", {
+        "model": mini, "sim": {"soil_mode": "table", "soil_every_steps": 20, "timestep_s": 0.001}})]
     if not quick:
-        combos += [("minimised, open loop", {"model": mini, "sim": {"soil_mode": "open_loop"}}),
+        combos += [("minimised, table, 1 ms", {"model": mini, "sim": {"soil_mode": "table", "timestep_s": 0.001}}),
+                   ("minimised, table, every 50 steps, 1 ms", {
+                       "model": mini, "sim": {"soil_mode": "table", "soil_every_steps": 50, "timestep_s": 0.001}}),
+                   ("minimised, every 20 steps, 1 ms", {
+                       "model": mini, "sim": {"soil_every_steps": 20, "timestep_s": 0.001}}),
+                   ("minimised, table, every 20 steps, 0.5 ms", {
+                       "model": mini, "sim": {"soil_mode": "table", "soil_every_steps": 20, "timestep_s": 0.0005}}),
+                   ("minimised, open loop", {"model": mini, "sim": {"soil_mode": "open_loop"}}),
                    ("minimised, every 20 steps", {"model": mini, "sim": {"soil_every_steps": 20}}),
                    ("minimised, table, every 20 steps", {"model": mini,
                                                          "sim": {"soil_mode": "table", "soil_every_steps": 20}}),
@@ -253,7 +262,7 @@ def _fmt(x: float) -> str:
     return "—" if not math.isfinite(x) else (f"{x:.1e}" if x < 1e-3 else f"{x * 100:.2f} %")
 
 
-def table(outs: list[Outcome]) -> list[str]:
+def table(outs: list[Outcome], ref_track_rad: float) -> list[str]:
     lines = ["| setting | knob | wall s per simulated s | peak soil force | peak joint torques | F/T stream (RMS) "
              "| max tracking error (mrad) | |",
              "|---|---|---|---|---|---|---|---|"]
@@ -262,6 +271,8 @@ def table(outs: list[Outcome]) -> list[str]:
             lines.append(f"| {o.setting.label} | {o.setting.knob} | — | — | — | — | — | **{o.status}** |")
             continue
         mark = "Pareto" if o.pareto else ""
+        if o.track_err_rad > max(10.0 * ref_track_rad, 0.005):
+            mark += (", " if mark else "") + "**unstable** (tracking)"
         if o.err > TOLERANCE:
             mark += (", " if mark else "") + "> 1 %"
         lines.append(f"| {o.setting.label} | {o.setting.knob} | {o.wall_per_sim_s:.4f} | {_fmt(o.err_soil)} | "
@@ -327,8 +338,9 @@ def bench_command(out_dir: Path, quick: bool = False, repeats: int | None = None
         best = fastest_within(outs)
         base = next(o for o in outs if o.setting.knob == "baseline")
         lines += [f"## {name}{' at ω = 10 °/s' if quick else ''}", "",
-                  f"Reference: {_describe(ref_s)}; {ref.sim_time_s:.1f} s simulated in {ref.wall_s[0]:.1f} s.", ""]
-        lines += table(outs)
+                  f"Reference: {_describe(ref_s)}; {ref.sim_time_s:.1f} s simulated in {ref.wall_s[0]:.1f} s. "
+                  f"Its peak joint torques (N·m) and when: {_peaks(ref)}.", ""]
+        lines += table(outs, ref.track_err_rad)
         lines += ["", f"Fastest setting within 1 % of the reference: **{best.setting.label if best else 'none'}**"
                   + (f" ({best.wall_per_sim_s:.4f} s per simulated s, {base.wall_per_sim_s / best.wall_per_sim_s:.1f}×"
                      f" faster than the baseline, largest error {_fmt(best.err)})." if best else "."), ""]
@@ -353,7 +365,7 @@ def bench_command(out_dir: Path, quick: bool = False, repeats: int | None = None
             continue
         outs = evaluate_settings(scene, extreme_settings(quick), ref, 1, progress)
         failed = [o.setting.label for o in outs if not o.ok]
-        lines += [f"### {label}", ""] + table(outs) + [
+        lines += [f"### {label}", ""] + table(outs, ref.track_err_rad) + [
             "", "Failed (diverged, warned or non-finite): " + (", ".join(failed) if failed else "none") + ".", ""]
         summary["extremes"][label] = {"failed": failed}
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -371,6 +383,11 @@ def bench_command(out_dir: Path, quick: bool = False, repeats: int | None = None
     if progress:
         print(f"wrote {md} and {png}", file=sys.stderr)
     return summary
+
+
+def _peaks(tr: Trace) -> str:
+    k = np.abs(tr.tau).argmax(axis=0)
+    return ", ".join(f"τ{j + 1} {abs(tr.tau[i, j]):.3g} at {tr.t[i]:.2f} s" for j, i in enumerate(k))
 
 
 def _describe(s: Setting) -> str:

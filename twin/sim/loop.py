@@ -127,6 +127,9 @@ def _rollout_open_loop(model, d, ctrl_rows: np.ndarray, xfrc_scoop: np.ndarray, 
     return q, qd, qacc, sens[0].copy()
 
 
+BELOW_SURFACE = ("the dig axis went below the soil surface (axis height {:.4g} m): outside the soil "
+                 "model (spec §2 needs h0 > 0); the arm cannot hold the arc against this soil")
+
 #: Hold the soil wrench for at least this many steps and the steps between evaluations go to
 #: ``mujoco.rollout`` (a call costs ~30 µs, ~10 bare steps: below this the Python loop is faster).
 ROLLOUT_MIN_HOLD = 10
@@ -247,6 +250,8 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
                 h_D = h_last if h_D is None else h_D
                 hh = h_D
             h_last = hh
+            if hh <= 0.0:
+                raise F.fault(k, k * dt, th, BELOW_SURFACE.format(hh))
             fx, fz, mm = point(th, hh)
             if not isfinite(fx + fz + mm):
                 raise F.fault(k, k * dt, th, f"soil wrench is not finite (Fx={fx}, Fz={fz}, M={mm})")
@@ -291,6 +296,8 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
                         h_D = h_last  # the axis height at the last evaluation before the lift
                     hh = h_D
                 h_last = hh
+                if hh <= 0.0:
+                    raise F.fault(k, k * dt, th, BELOW_SURFACE.format(hh))
                 fx, fz, mm = point(th, hh)
                 if not isfinite(fx + fz + mm):
                     raise F.fault(k, k * dt, th, f"soil wrench is not finite (Fx={fx}, Fz={fz}, M={mm})")

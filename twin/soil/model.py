@@ -57,6 +57,8 @@ def evaluate(p: SoilParams, theta: np.ndarray, h0: float | np.ndarray | None = N
     """Evaluate the components ``p.components`` at excavation angles θ (rad); h0 overrides the axis height
     per sample (the closed loop passes the scoop's actual height). Unlisted components are not computed."""
     theta = np.atleast_1d(np.asarray(theta, dtype=float))
+    if h0 is not None and not np.all(np.asarray(h0) > 0.0):
+        raise ValueError("soil model: the axis height h0 must be > 0 (the axis above the soil, spec §2)")
     c = contact(theta, p.r_m, p.h0_m if h0 is None else h0, p.l_m)
     want = set(p.components)
     N = theta.shape[0]

@@ -6,7 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from twin.errors import RunError, main
+from twin.cli import main
+from twin.errors import RunError
 from twin.scene import load_scene
 from twin.trajectory import ik
 from twin.trajectory.plan import plan_scene, robot_for

@@ -14,10 +14,11 @@ def test_empty_scene_is_the_default_scene(tmp_path):
     assert load_scene(f).to_dict() == Scene().to_dict()
 
 
-def test_paper_scenes_differ_only_in_gravity():
+def test_paper_scenes_differ_only_in_gravity_and_simulation_fidelity():
     e, m = load_scene("scenes/paper-earth.toml"), load_scene("scenes/paper-mars.toml")
     de, dm = e.to_dict(), m.to_dict()
     assert de.pop("world") == {"gravity_m_s2": 9.81} and dm.pop("world") == {"gravity_m_s2": 3.71}
+    de.pop("sim"), dm.pop("sim")  # each its own fastest setting within 1 % (docs/speed-accuracy.md)
     assert de == dm
 
 

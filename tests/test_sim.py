@@ -20,7 +20,7 @@ from twin.sim import simulate
 from twin.sim.loop import prepare
 from twin.soil import SoilParams, evaluate
 
-FAST = ["sim.timestep_s=0.004", "dig.omega_deg_s=10"]
+FAST = ["sim.timestep_s=0.004", "dig.omega_deg_s=10", "sim.soil_mode=closed_loop", "sim.soil_every_steps=1"]
 
 
 def fast_scene(*extra, path="scenes/paper-earth.toml"):
@@ -232,8 +232,8 @@ def test_nan_soil_wrench_fails_naming_the_step(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(wrench, "soil_point", bad)
     out = tmp_path / "out"
-    rc = main(["run", "scenes/paper-earth.toml", "--out", str(out), "--no-progress", "--set", FAST[0],
-               "--set", FAST[1]])
+    rc = main(["run", "scenes/paper-earth.toml", "--out", str(out), "--no-progress",
+               *[f"--set={s}" for s in FAST]])
     assert rc == 1
     err = capsys.readouterr().err
     assert "step 1200" in err and "not finite" in err and "θ =" in err
@@ -253,8 +253,8 @@ def test_mujoco_warning_is_reported_not_reset(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(wrench, "soil_point", huge)
     out = tmp_path / "out"
-    rc = main(["run", "scenes/paper-earth.toml", "--out", str(out), "--no-progress", "--set", FAST[0],
-               "--set", FAST[1]])
+    rc = main(["run", "scenes/paper-earth.toml", "--out", str(out), "--no-progress",
+               *[f"--set={s}" for s in FAST]])
     assert rc == 1
     err = capsys.readouterr().err
     assert "step 500" in err and "mjWARN_BADQACC" in err

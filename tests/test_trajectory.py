@@ -17,11 +17,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def plan():
-    return plan_scene(load_scene(None))
+    return plan_scene(load_scene(None, ["sim.timestep_s=0.002"]))
 
 
 def test_sampled_at_scene_timestep(plan):
-    assert plan.dt == pytest.approx(0.002)
+    assert plan.dt == pytest.approx(0.002)  # the scene's sim.timestep_s
     assert plan.t[-1] >= plan.timing.t_E > plan.t[-2]
     assert list(plan.stage_times) == ["S", "A", "B", "C", "D", "E"]
     assert np.all(np.diff(list(plan.stage_times.values())) > 0)
@@ -89,7 +89,7 @@ def test_committed_plans_are_current(name):
     meta = json.loads((d / "plan.json").read_text())
     scene = load_scene(ROOT / "scenes" / f"{name}.toml")
     assert meta["scene_sha256"] == scene.source_sha256, f"{d} is stale: run scripts/make_plans.py"
-    fresh = plan_csv(plan_scene(scene)).decode().splitlines()
+    fresh = plan_csv(plan_scene(scene, meta["timestep_s"])).decode().splitlines()
     old = (d / "plan.csv").read_text().splitlines()
     assert fresh[0] == old[0] and len(fresh) == len(old), f"{d} is stale: run scripts/make_plans.py"
     num = [i for i, c in enumerate(CSV_COLUMNS) if c != "stage"]

@@ -7,6 +7,7 @@ Each subcommand's work lives in its package; this module only parses and dispatc
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import warnings
 from pathlib import Path
@@ -40,6 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan the timed S–A–B–C–D–E joint trajectory")
     _scene_args(p)
     p.add_argument("--out", required=True, type=Path, help="output directory")
+    p.add_argument("--step-s", type=float, default=None,
+                   help="sampling step of the written plan in s (default: the scene's sim.timestep_s)")
 
     p = sub.add_parser("run", help="run the closed-loop digital twin")
     _scene_args(p)
@@ -66,7 +69,9 @@ def main(argv: list[str] | None = None) -> int:
             forces_command(scene, args.out, args.step_deg, args.plot)
         elif args.command == "plan":
             from twin.trajectory.command import plan_command
-            plan_command(scene, args.out)
+            if args.step_s is not None and not (math.isfinite(args.step_s) and 1e-5 <= args.step_s <= 0.05):
+                raise SceneError(f"--step-s = {args.step_s!r}: allowed is a number in [1e-05, 0.05]")
+            plan_command(scene, args.out, args.step_s)
         elif args.command == "run":
             from twin.sim.command import run_command
             run_command(scene, args.out, progress=not args.no_progress, rerun=not args.no_rerun)

@@ -123,6 +123,7 @@ def write_plan(plan: Plan, scene: Scene, out_dir: Path, png: bool = True) -> Non
         write_bytes(out_dir / "plan.png", plan_png(plan))
 
 
-def plan_command(scene: Scene, out_dir: Path) -> None:
-    """``twin plan``: plan the scene and write its files (RunError → exit 1, SceneError → exit 2)."""
-    write_plan(plan_scene(scene), scene, Path(out_dir))
+def plan_command(scene: Scene, out_dir: Path, dt: float | None = None) -> None:
+    """``twin plan``: plan the scene (sampled at ``dt``, default the scene's time step) and write its files
+    (RunError → exit 1, SceneError → exit 2)."""
+    write_plan(plan_scene(scene, dt), scene, Path(out_dir))

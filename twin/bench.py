@@ -29,9 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from twin.outputs.provenance import machine
-from twin.scene import COMPONENTS, Scene, SceneError, SceneWarning, load_scene
+from twin.scene import COMPONENTS, Scene, SceneError, SceneWarning, load_scene, scenes_dir
 
-ROOT = Path(__file__).resolve().parents[1]
 GRID_S = 0.01  # common time grid of the F/T comparison
 TOLERANCE = 0.01  # "within 1 % of the reference"
 REPEAT_BUDGET_S = 12.0  # repeat a setting's run (for the median) only while its runs took less than this
@@ -329,7 +328,7 @@ def bench_command(out_dir: Path, quick: bool = False, repeats: int | None = None
     for name in scene_files:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SceneWarning)
-            scene = baseline(load_scene(ROOT / "scenes" / f"{name}.toml").replace(**quick_changes))
+            scene = baseline(load_scene(scenes_dir() / f"{name}.toml").replace(**quick_changes))
         if progress:
             print(f"{name}: reference run", file=sys.stderr, flush=True)
         ref = run_trace(ref_s.apply(scene))
@@ -354,7 +353,7 @@ def bench_command(out_dir: Path, quick: bool = False, repeats: int | None = None
     for label, changes in extremes(quick):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SceneWarning)
-            scene = baseline(load_scene(ROOT / "scenes" / "paper-earth.toml").replace(**changes))
+            scene = baseline(load_scene(scenes_dir() / "paper-earth.toml").replace(**changes))
         if progress:
             print(f"extreme {label}: reference run", file=sys.stderr, flush=True)
         try:

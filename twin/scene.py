@@ -240,6 +240,14 @@ def _check_cross(scene: Scene) -> None:
         raise SceneError(f"scoop.length_m = {scene.scoop.length_m:g}: allowed is below π·dig.radius_m = {math.pi * r:g}")
 
 
+def scenes_dir() -> Path:
+    """Where the named scenes are: the top-level ``scenes/`` of a source checkout, or ``twin/scenes``
+    inside an installed wheel (pyproject.toml ships them as the package ``twin.scenes``)."""
+    here = Path(__file__).resolve()
+    source = here.parents[1] / "scenes"
+    return source if (source / "paper-earth.toml").is_file() else here.parent / "scenes"
+
+
 def parse_override(text: str) -> tuple[str, str, Any]:
     """``section.key=value`` → (section, key, value); the value is read as TOML when it parses."""
     if "=" not in text or "." not in text.split("=", 1)[0]:

@@ -96,6 +96,7 @@ def main():
                 ("closed_loop, held 20 steps (rollout)", ["sim.soil_mode=closed_loop", "sim.soil_every_steps=20"]),
                 ("table", ["sim.soil_mode=table", "sim.soil_every_steps=1"]),
                 ("table, held 20 steps (rollout)", ["sim.soil_mode=table", "sim.soil_every_steps=20"]),
+                ("table, held 50 steps (rollout)", ["sim.soil_mode=table", "sim.soil_every_steps=50"]),
                 ("open_loop (rollout)", ["sim.soil_mode=open_loop"]))
     for mode, sets in variants:
         scene = load_scene(a.scene, [*a.overrides, *sets])

@@ -261,25 +261,19 @@ def test_mujoco_warning_is_reported_not_reset(tmp_path, capsys, monkeypatch):
     assert not out.exists() or not any(out.iterdir())
 
 
-def test_axis_below_the_soil_surface_fails_naming_the_step(tmp_path, capsys, monkeypatch):
-    """If tracking fails so badly that the dig axis goes below the soil surface, the soil model has no
-    meaning there (spec §2 needs h0 > 0): the run stops with exit 1 instead of writing numbers."""
-    from twin.sim import wrench
-
-    real = wrench.pose_to_theta_h0
-    calls = []
-
-    def sagging(*a):
-        th, hh = real(*a)
-        calls.append(1)
-        return th, (hh if len(calls) < 30 else -0.01)
-
-    monkeypatch.setattr(wrench, "pose_to_theta_h0", sagging)
+def test_axis_below_the_soil_surface_fails_naming_the_step(tmp_path, capsys):
+    """Soil far beyond what the arm holds (every Table 1 maximum, 6 cm deep, default failure angle: the
+    bench's failing extreme) pushes the scoop back until the dig axis is below the soil surface, where the
+    soil model has no meaning (spec §2 needs h0 > 0): the run stops with exit 1 instead of writing numbers."""
     out = tmp_path / "out"
+    corner = ["soil.cohesion_pa=3500", "soil.friction_angle_deg=50", "soil.density_kg_m3=3000",
+              "soil.tool_friction_angle_deg=50", "soil.adhesion_pa=5000", "soil.surcharge_kg_m2=100",
+              "dig.axis_height_m=0.04", 'model.failure_angle="default"']
+    sets = [*FAST, "sim.soil_mode=table", *corner]
     rc = main(["run", "scenes/paper-earth.toml", "--out", str(out), "--no-rerun", "--no-progress",
-               *[f"--set={s}" for s in (*FAST, "sim.soil_mode=table", "sim.soil_every_steps=20")]])
+               *[f"--set={s}" for s in sets]])
     err = capsys.readouterr().err
-    assert rc == 1 and "below the soil surface" in err and "step 580" in err
+    assert rc == 1 and "below the soil surface" in err and "step " in err, err
     assert not out.exists() or not any(out.iterdir())
 
 

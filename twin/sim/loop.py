@@ -235,6 +235,44 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
     if progress and sys.stderr.isatty():
         from tqdm import tqdm
         bar = tqdm(total=n, unit="step", file=sys.stderr, desc=f"twin run {scene.name}", mininterval=0.5)
+    def soil_step(k: int) -> float:
+        """The soil wrench at step k from the scoop's actual pose (kinematics of d current): θ and h0 from
+        the scoop_axis site, the soil model (or table), the wrench moved to the scoop's COM and written
+        over xfrc_applied; logged. Plain floats: this is the loop's hot path (twin.sim.wrench has the
+        same algebra as array functions, for tests). Returns θ."""
+        nonlocal h_D, h_last
+        R = sxmat.tolist()
+        p = sxpos.tolist()
+        th = atan2(-(a00 * R[2] + a10 * R[5] + a20 * R[8]), a00 * R[0] + a10 * R[3] + a20 * R[6])
+        if th < -half_pi:
+            th += two_pi
+        hh = h0 + a02 * (p[0] - o0) + a12 * (p[1] - o1) + a22 * (p[2] - o2)
+        if k >= k_D:  # the lift: h0 frozen at the last evaluation before it (module docstring)
+            if h_D is None:
+                h_D = h_last
+            hh = h_D
+        h_last = hh
+        if hh <= 0.0:
+            raise F.fault(k, k * dt, th, BELOW_SURFACE.format(hh))
+        fx, fz, mm = point(th, hh)
+        if not isfinite(fx + fz + mm):
+            raise F.fault(k, k * dt, th, f"soil wrench is not finite (Fx={fx}, Fz={fz}, M={mm})")
+        wx = fx * a00 + fz * a02
+        wy = fx * a10 + fz * a12
+        wz = fx * a20 + fz * a22
+        c = xipos.tolist()
+        dx, dy, dz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
+        xf[0] = wx
+        xf[1] = wy
+        xf[2] = wz
+        xf[3] = mm * a01 + dy * wz - dz * wy
+        xf[4] = mm * a11 + dz * wx - dx * wz
+        xf[5] = mm * a21 + dx * wy - dy * wx
+        row = soil_log[k]
+        row[0], row[1], row[2], row[3], row[4] = th, hh, fx, fz, mm
+        evaluated[k] = True
+        return th
+
     chunk = 2000
     t_loop = time.perf_counter()
     n_loop = n
@@ -244,21 +282,8 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
     elif every >= ROLLOUT_MIN_HOLD and use_rollout and not ideal:
         def soil_at(k):
             """The scoop's xfrc row from the pose in d (kinematics current), logged at step k."""
-            nonlocal h_D, h_last
-            th, hh = W.pose_to_theta_h0(R_A, origin, h0, d.site_xmat[sid].reshape(3, 3), d.site_xpos[sid])
-            if k >= k_D:
-                h_D = h_last if h_D is None else h_D
-                hh = h_D
-            h_last = hh
-            if hh <= 0.0:
-                raise F.fault(k, k * dt, th, BELOW_SURFACE.format(hh))
-            fx, fz, mm = point(th, hh)
-            if not isfinite(fx + fz + mm):
-                raise F.fault(k, k * dt, th, f"soil wrench is not finite (Fx={fx}, Fz={fz}, M={mm})")
-            soil_log[k] = th, hh, fx, fz, mm
-            evaluated[k] = True
-            soil_at.theta = th
-            return W.axis_to_com(R_A, fx, fz, mm, d.site_xpos[sid], d.xipos[bid])
+            soil_at.theta = soil_step(k)
+            return xf.copy()
 
         def check(k):
             if w0.number or w1.number or w2.number or w3.number:
@@ -285,36 +310,7 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
             if open_loop:
                 xf[:] = xf_rows[k]
             elif k % every == 0:
-                R = sxmat.tolist()
-                p = sxpos.tolist()
-                th = atan2(-(a00 * R[2] + a10 * R[5] + a20 * R[8]), a00 * R[0] + a10 * R[3] + a20 * R[6])
-                if th < -half_pi:
-                    th += two_pi
-                hh = h0 + a02 * (p[0] - o0) + a12 * (p[1] - o1) + a22 * (p[2] - o2)
-                if k >= k_D:
-                    if h_D is None:
-                        h_D = h_last  # the axis height at the last evaluation before the lift
-                    hh = h_D
-                h_last = hh
-                if hh <= 0.0:
-                    raise F.fault(k, k * dt, th, BELOW_SURFACE.format(hh))
-                fx, fz, mm = point(th, hh)
-                if not isfinite(fx + fz + mm):
-                    raise F.fault(k, k * dt, th, f"soil wrench is not finite (Fx={fx}, Fz={fz}, M={mm})")
-                wx = fx * a00 + fz * a02
-                wy = fx * a10 + fz * a12
-                wz = fx * a20 + fz * a22
-                c = xipos.tolist()
-                dx, dy, dz = p[0] - c[0], p[1] - c[1], p[2] - c[2]
-                xf[0] = wx
-                xf[1] = wy
-                xf[2] = wz
-                xf[3] = mm * a01 + dy * wz - dz * wy
-                xf[4] = mm * a11 + dz * wx - dx * wz
-                xf[5] = mm * a21 + dx * wy - dy * wx
-                s = soil_log[k]
-                s[0], s[1], s[2], s[3], s[4] = th, hh, fx, fz, mm
-                evaluated[k] = True
+                th = soil_step(k)
             dctrl[:] = base_rows[k]  # the actuators apply base − kp q − kd q̇ (twin.sim.controller)
             step2(model, d)
             if w0.number or w1.number or w2.number or w3.number:

@@ -91,7 +91,7 @@ def main() -> int:
         "# Soil model benchmark",
         "",
         f"`python scripts/bench_soil.py` on {machine()}; medians of {args.repeats} runs, all in the same run.",
-        f"Curve: θ from 0 to 180° in 0.5° steps (361 samples), paper-earth scene. Error: the largest deviation",
+        "Curve: θ from 0 to 180° in 0.5° steps (361 samples), paper-earth scene. Error: the largest deviation",
         f"of any component (x, z or moment) from the order-{CONVERGED} curve, relative to that component's peak.",
         "",
         "| Gauss–Legendre order | one θ sample (µs) | 361-sample curve (ms) | vs naive curve | max relative error |",

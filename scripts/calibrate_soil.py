@@ -173,7 +173,7 @@ def markdown(x: np.ndarray, base: Scene, sol) -> str:
         "  A–C (entry to emergence) with F7 excluded, as the seed says it excluded F7.",
         "- Mars shares differ from Earth's (the cohesion, adhesion and Bekker terms do not scale with g): the",
         "  seed reports its shares only at 1 g.",
-        f"- The seed says the Earth–Mars gap is most evident near the peak. With these values the gap at the peak",
+        "- The seed says the Earth–Mars gap is most evident near the peak. With these values the gap at the peak",
         f"  ({gap_peak:.2f} N) is {'smaller' if gap_peak < gap_end else 'larger'} than on the C–D plateau "
         f"({gap_end:.2f} N): the plateau is the retained soil's weight",
         "  alone, which scales with g, while the digging force is dominated by g-insensitive terms (Bekker, c, c_a).",

@@ -1,6 +1,5 @@
 """Pinocchio IK of scoop_axis along the arc (issue 4)."""
 
-import math
 
 import numpy as np
 import pinocchio as pin

@@ -1,7 +1,6 @@
 """The timed joint trajectory, `twin plan` and the committed plans (issue 4)."""
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np

@@ -7,7 +7,6 @@ Runs :func:`twin.sim.loop.simulate`; only after a successful loop writes, each f
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 

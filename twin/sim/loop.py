@@ -215,7 +215,6 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
     qpos, qvel, qacc, dctrl, sens, act = d.qpos, d.qvel, d.qacc, d.ctrl, d.sensordata, d.actuator_force
     sxmat, sxpos, xipos = d.site_xmat[sid], d.site_xpos[sid], d.xipos[bid]
     xf = d.xfrc_applied[bid]
-    tmp = np.empty(6)
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = R_A.tolist()
     o0, o1, o2 = origin.tolist()
     warn = F.warning_stats(d)

@@ -11,7 +11,7 @@ import numpy as np
 from twin.soil.geometry import Contact
 from twin.soil.params import SoilParams
 from twin.soil.quadrature import nodes_on
-from twin.soil.wedge import WallShear, Wedge, soil_weight
+from twin.soil.wedge import WallShear, Wedge
 
 
 def _along(beta_delta: np.ndarray, mag: np.ndarray) -> np.ndarray:

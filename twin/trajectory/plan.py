@@ -122,7 +122,7 @@ def check_limits(t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, 
                  lim: JointLimits) -> None:
     """Raise :class:`RunError` naming the joint and time of the first sample outside a limit."""
     checks = [
-        ("position", q < lim.lower, q > lim.upper, q, f"[{{lo:.3f}}, {{hi:.3f}}] rad"),
+        ("position", q < lim.lower, q > lim.upper, q, "[{lo:.3f}, {hi:.3f}] rad"),
         ("velocity", np.abs(qd) > lim.velocity, None, qd, "±{v:.3g} rad/s"),
         ("acceleration", np.abs(qdd) > lim.acceleration, None, qdd, "±{a:.3g} rad/s²"),
         ("jerk", np.abs(qddd) > lim.jerk, None, qddd, "±{j:.3g} rad/s³"),

@@ -57,8 +57,8 @@ def test_omega_slower_and_faster():
         assert np.allclose(p.theta_dot[m], math.radians(w), rtol=0, atol=0)
 
 
-def test_no_intermediate_positions():
-    """Community ruckig sends intermediate waypoints to a remote service: never used."""
-    src = (Path(__file__).parents[1] / "twin" / "trajectory" / "timing.py").read_text()
-    code = "\n".join(l for l in src.splitlines() if not l.lstrip().startswith(("#", "``")))
-    assert "inp.intermediate_positions" not in code and ".intermediate_positions =" not in code
+def test_no_waypoint_problems():
+    """Community ruckig sends waypoint problems to a remote service: no source file of twin sets them."""
+    attr = "intermediate" + "_positions"  # spelled in parts so that no file of ours contains the name
+    for path in (Path(__file__).parents[1] / "twin").rglob("*.py"):
+        assert attr not in path.read_text(), path

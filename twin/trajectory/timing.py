@@ -1,7 +1,7 @@
 """Jerk-limited timing of the path parameter with ruckig (issue 4).
 
 The dig is timed as a 1-DOF profile of the excavation angle θ, then of the lift
-height s (state-to-state ruckig profiles only; ``intermediate_positions`` is never
+height s (state-to-state ruckig profiles only; ruckig's waypoint (intermediate-position) input is never
 used):
 
 1. S → A: from rest at θ = 0 to (θ0, ω) with the segment's velocity limit set to ω,

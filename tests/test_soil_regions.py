@@ -11,28 +11,12 @@ from twin.scene import Scene
 from twin.soil import regions
 from twin.soil.geometry import contact
 from twin.soil.params import SoilParams
+from twin.soil.reference import e_n as en, e_t as et, moment_y as cross, on_circle
 from twin.soil.wedge import soil_weight, wall_shear, wedge
 
 P0 = SoilParams.from_scene(Scene())
 TH = np.radians(np.array([55.0, 75.0, 90.0, 105.0, 125.0]))
 OPTS = dict(epsabs=0, epsrel=1e-12)
-
-
-def cross(p, f):
-    """(p × f)·ŷ in frame A for p, f given as (x, z)."""
-    return p[1] * f[0] - p[0] * f[1]
-
-
-def et(b):
-    return np.array([np.cos(b), -np.sin(b)])
-
-
-def en(b):
-    return np.array([np.sin(b), np.cos(b)])
-
-
-def on_circle(rad, b):
-    return rad * np.array([-np.sin(b), -np.cos(b)])
 
 
 def test_f2_force_and_moment_from_surface_stress():

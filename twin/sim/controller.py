@@ -74,10 +74,6 @@ class Controller:
         if not (model.actuator_gear[:, 0] == 1.0).all():
             raise ValueError("the twin's controller assumes gear 1 on every motor")
 
-    def torque(self, k: int, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """The (unclipped) law at sample k; the loop inlines this (reference for tests)."""
-        return self.base[k] - self.kp * q - self.kd * qd
-
     def clip(self, tau: np.ndarray) -> np.ndarray:
         return np.clip(tau, -self.limit, self.limit)
 

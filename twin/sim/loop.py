@@ -97,10 +97,8 @@ def _planned_wrench(model, plan, params, R_A, h0) -> tuple[np.ndarray, np.ndarra
         mujoco.mj_kinematics(model, d)
         p_axis[k] = d.site_xpos[sid]
         p_com[k] = d.xipos[bid]
-    Fw = Fa[:, :1] * R_A[:, 0] + Fa[:, 1:2] * R_A[:, 2]
-    Tw = M[:, None] * R_A[:, 1] + np.cross(p_axis - p_com, Fw)
     soil = np.column_stack([plan.theta, np.full(n, h0), Fa[:, 0], Fa[:, 1], M])
-    return soil, np.ascontiguousarray(np.hstack([Fw, Tw]))
+    return soil, np.ascontiguousarray(W.axis_to_com(R_A, Fa[:, 0], Fa[:, 1], M, p_axis, p_com))
 
 
 def _rollout_open_loop(model, d, ctrl_rows: np.ndarray, xfrc_scoop: np.ndarray, bid: int):
@@ -208,6 +206,7 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
     tc_log, ft_log = np.empty((n, 6)), np.empty((n, 6))
     soil_log = np.zeros((n, 5))
     xf_log = np.zeros((n, 6))
+    xf_rows_log = list(xf_log)
     evaluated = np.zeros(n, dtype=bool)
     q_rows, qd_rows, qa_rows, tc_rows, ft_rows = (list(a) for a in (q_log, qd_log, qa_log, tc_log, ft_log))
     base_rows = list(ctrl.base)
@@ -269,6 +268,7 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
         xf[5] = mm * a21 + dx * wy - dy * wx
         row = soil_log[k]
         row[0], row[1], row[2], row[3], row[4] = th, hh, fx, fz, mm
+        xf_rows_log[k][:] = xf
         evaluated[k] = True
         return th
 
@@ -323,11 +323,11 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
     if bar is not None:
         bar.close()
 
-    # held soil rows and the applied xfrc per step (cheap, vectorised, after the loop)
+    # held rows repeat the last evaluation (soil and the applied xfrc alike)
     if not open_loop:
         idx = np.maximum.accumulate(np.where(evaluated, np.arange(n), 0))
         soil_log[:] = soil_log[idx]
-        xf_log[:] = _xfrc_history(model, q_log, soil_log, R_A, sid, bid, evaluated)
+        xf_log[:] = xf_log[idx]
     ft_log *= -1.0  # read_ft sign (twin.robot.sensor): the scoop's load on the sensor
     tau = tc_log  # actuator_force: the applied torque (clipped by MuJoCo's forcerange)
     tau_cmd = ctrl.base - ctrl.kp * q_log - ctrl.kd * qd_log  # the law before clipping
@@ -342,18 +342,3 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
     return LoopResult(scene, plan, model, ctrl, np.arange(n) * dt, q_log, qd_log, qa_log, tau_cmd, tau, ft_log,
                       soil_log, evaluated, xf_log, loop_wall,
                       timings={"prepare_s": t_prep}, table_clamped=table.clamped if table else 0)
-
-
-def _xfrc_history(model, q_log, soil_log, R_A, sid, bid, evaluated) -> np.ndarray:
-    """The xfrc_applied rows the loop wrote (recomputed from the log; held rows repeat the last)."""
-    n = q_log.shape[0]
-    d = mujoco.MjData(model)
-    out = np.zeros((n, 6))
-    last = np.zeros(6)
-    for k in range(n):
-        if evaluated[k]:
-            d.qpos[:] = q_log[k]
-            mujoco.mj_kinematics(model, d)
-            last = W.axis_to_com(R_A, soil_log[k, 2], soil_log[k, 3], soil_log[k, 4], d.site_xpos[sid], d.xipos[bid])
-        out[k] = last
-    return out

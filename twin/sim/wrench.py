@@ -13,8 +13,8 @@ MuJoCo's ``xfrc_applied[body]`` is a force and a torque about the body's COM (``
 coordinates, so the wrench at the axis point p_axis moves to the COM as
 τ_com = τ_axis + (p_axis − p_com) × F.
 
-Scalar helpers below use plain floats (the loop's per-step path); the array versions are
-references for tests and post-processing.
+The per-step version, in plain floats, is ``soil_step`` in :func:`twin.sim.loop.simulate` (the
+loop's hot path); :func:`axis_to_com` is the array version for precomputed (open-loop) wrenches.
 """
 
 from __future__ import annotations
@@ -26,22 +26,13 @@ import numpy as np
 from twin.soil import SoilParams, evaluate
 
 
-def pose_to_theta_h0(R_A: np.ndarray, origin: np.ndarray, h0: float,
-                     R_site: np.ndarray, p_site: np.ndarray) -> tuple[float, float]:
-    """(θ, h0_act) of the scoop from the world pose of the ``scoop_axis`` site; θ ∈ (−π/2, 3π/2]."""
-    R_rel = R_A.T @ R_site
-    th = math.atan2(-R_rel[0, 2], R_rel[0, 0])
-    if th < -math.pi / 2:
-        th += 2 * math.pi
-    return th, h0 + float(R_A[:, 2] @ (p_site - origin))
-
-
-def axis_to_com(R_A: np.ndarray, Fx: float, Fz: float, M: float,
-                p_axis: np.ndarray, p_com: np.ndarray) -> np.ndarray:
-    """(force_world, torque_world about the COM) of the frame-A axis wrench ((Fx,0,Fz), (0,M,0))."""
-    F = R_A @ np.array([Fx, 0.0, Fz])
-    tau = R_A @ np.array([0.0, M, 0.0]) + np.cross(p_axis - p_com, F)
-    return np.concatenate([F, tau])
+def axis_to_com(R_A: np.ndarray, Fx, Fz, M, p_axis: np.ndarray, p_com: np.ndarray) -> np.ndarray:
+    """xfrc rows (force_world, torque_world about the COM), (N, 6), of the frame-A axis wrenches
+    ((Fx, 0, Fz), (0, M, 0)) for N poses (p_axis, p_com: (N, 3)); the open loop's precompute."""
+    Fx, Fz, M = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (Fx, Fz, M))
+    F = Fx[:, None] * R_A[:, 0] + Fz[:, None] * R_A[:, 2]
+    tau = M[:, None] * R_A[:, 1] + np.cross(np.atleast_2d(p_axis) - np.atleast_2d(p_com), F)
+    return np.hstack([F, tau])
 
 
 class SoilTable:

@@ -19,19 +19,23 @@ OPTS = dict(epsabs=1e-13, epsrel=1e-11, limit=200)
 DOPTS = dict(epsabs=1e-13, epsrel=1e-11)
 
 
-def _et(b):
+def e_t(b):
+    """Motion tangent at angle β on the circle, frame A (x, z) (spec §1)."""
     return np.array([np.cos(b), -np.sin(b)])
 
 
-def _en(b):
+def e_n(b):
+    """Inward normal (towards the axis) at angle β (spec §1)."""
     return np.array([np.sin(b), np.cos(b)])
 
 
-def _pt(rad, b):
+def on_circle(rad, b):
+    """The point at radius ``rad`` and angle β: rad (−sin β, −cos β) (spec §1)."""
     return rad * np.array([-np.sin(b), -np.cos(b)])
 
 
-def _cross(p, f):
+def moment_y(p, f):
+    """(p × f)·ŷ in frame A for p, f given as (x, z): the moment about the axis (spec §1)."""
     return p[1] * f[0] - p[0] * f[1]
 
 
@@ -72,8 +76,8 @@ def evaluate_adaptive(p: SoilParams, theta: np.ndarray) -> tuple[np.ndarray, np.
             return (p.ca_pa + K0g * np.tan(p.delta_rad) * (rho * np.cos(a) - h0)) * (1 - np.exp(-rho * (a - b) / p.ka_m))
 
         def wall(rho, a):  # τ on both walls along −e_t(α): (x, z) force on the scoop, moment
-            df = -2.0 * tau_wall(rho, a) * rho * _et(a)
-            return np.array([df[0], df[1], _cross(_pt(rho, a), df)])
+            df = -2.0 * tau_wall(rho, a) * rho * e_t(a)
+            return np.array([df[0], df[1], moment_y(on_circle(rho, a), df)])
 
         lo = lambda a: h0 / np.cos(a)  # noqa: E731
         Fi = _vec_dblquad(wall, i1, i2, lo, p.r_m)
@@ -94,9 +98,9 @@ def evaluate_adaptive(p: SoilParams, theta: np.ndarray) -> tuple[np.ndarray, np.
         f1w = -P * np.array([np.sin(b + p.delta_rad), np.cos(b + p.delta_rad)])
         rest = np.array([0.0, -W * (1 - lam)])
         f[i, 0] = (1 - s) * f1w + s * rest
-        Mk[i, 0] = (1 - s) * _cross(_pt(p.r_m, b), f1w) + s * _cross(_pt(p.r_m, b + 0.5 * p.l_m / p.r_m), rest)
-        f[i, 6] = -W * lam * _et(b)
-        Mk[i, 6] = _cross(_pt(p.r_m, b), f[i, 6])
+        Mk[i, 0] = (1 - s) * moment_y(on_circle(p.r_m, b), f1w) + s * moment_y(on_circle(p.r_m, b + 0.5 * p.l_m / p.r_m), rest)
+        f[i, 6] = -W * lam * e_t(b)
+        Mk[i, 6] = moment_y(on_circle(p.r_m, b), f[i, 6])
         # --- F2: outer bottom, normal stress along +e_n, shear along −e_t
         b0 = max(b, -bsurf)
         b1 = b + p.k_oc * (min(cs.beta_tail[i], bsurf) - b)
@@ -104,8 +108,8 @@ def evaluate_adaptive(p: SoilParams, theta: np.ndarray) -> tuple[np.ndarray, np.
         def bottom(x):
             sig = K0g * max(0.0, ro * np.cos(x) - h0)
             tau = (p.ca_pa + sig * np.tan(p.phi_rad)) * (1 - np.exp(-ro * (x - b) / p.ka_m))
-            df = (sig * _en(x) - tau * _et(x)) * p.w_m * ro
-            return np.array([df[0], df[1], _cross(_pt(ro, x), df)])
+            df = (sig * e_n(x) - tau * e_t(x)) * p.w_m * ro
+            return np.array([df[0], df[1], moment_y(on_circle(ro, x), df)])
 
         F2 = _vec_quad(bottom, b0, b1)
         f[i, 1], Mk[i, 1] = F2[:2], F2[2]
@@ -118,12 +122,12 @@ def evaluate_adaptive(p: SoilParams, theta: np.ndarray) -> tuple[np.ndarray, np.
             k = p.kc / p.t_m + p.kphi
             e = np.array([-np.cos(b + p.delta_rad), np.sin(b + p.delta_rad)])
             f[i, 4] = p.w_m * p.t_m * k * d ** p.n * e
-            Mk[i, 4] = _cross(_pt(p.r_m, b), f[i, 4])
+            Mk[i, 4] = moment_y(on_circle(p.r_m, b), f[i, 4])
             r1 = max(h0 / np.cos(b), p.r_m - p.he_m)
 
             def edge(rho):
                 df = 2 * p.t_m * k * max(0.0, rho * np.cos(b) - h0) ** p.n * e
-                return np.array([df[0], df[1], _cross(_pt(rho, b), df)])
+                return np.array([df[0], df[1], moment_y(on_circle(rho, b), df)])
 
             F6 = _vec_quad(edge, r1, p.r_m)
             f[i, 5], Mk[i, 5] = F6[:2], F6[2]

@@ -20,7 +20,8 @@ from twin.sim import simulate
 from twin.sim.loop import prepare
 from twin.soil import SoilParams, evaluate
 
-FAST = ["sim.timestep_s=0.004", "dig.omega_deg_s=10", "sim.soil_mode=closed_loop", "sim.soil_every_steps=1"]
+FAST = ["sim.timestep_s=0.004", "dig.omega_deg_s=10", "sim.soil_mode=closed_loop", "sim.soil_every_steps=1",
+        "sim.coupling=stepwise"]  # every step in Python: data.qacc is the explicit acceleration
 
 
 def fast_scene(*extra, path="scenes/paper-earth.toml"):
@@ -73,7 +74,11 @@ def test_torques_are_inverse_dynamics_of_logged_motion(run):
 def test_ft_is_soil_plus_weight_and_inertia_of_scoop(run):
     """read_ft = wrench of the scoop on the sensor = m g + F_soil − m a_com at the COM, torque about
     ft_site: τ_soil,com − (I α + ω × I ω) + (p_com − p_site) × (force), rotated to the site frame.
-    Accelerations from Pinocchio (classical, of frame scoop_com) with the logged q, q̇, q̈."""
+    Accelerations from Pinocchio (classical, of frame scoop_com) with the logged q, q̇, q̈ (the integrated
+    q̈ = (q̇_{k+1} − q̇_k)/dt). The run's reading (twin.robot.sensor.ft_newton_euler) differences the COM's
+    velocities instead, (J(q_{k+1}) q̇_{k+1} − J(q_k) q̇_k)/dt = J q̈ + J̇(q̇_{k+1}) q̇_{k+1} + O(dt), where this
+    test takes J̇(q̇_k) q̇_k: the two discretisations of the same acceleration differ by O(dt·|q̇|·|q̈|·|J'|),
+    ~1e-6 N here at 4 ms (relative 1e-6; a wrong sign, frame or lever arm is of order 1)."""
     res, pm = run
     pd = pm.createData()
     m = res.model
@@ -105,7 +110,7 @@ def test_ft_is_soil_plus_weight_and_inertia_of_scoop(run):
         worst = max(worst, np.abs(expect - res.ft[k]).max())
         scale = max(scale, np.abs(res.ft[k]).max())
     assert scale > 1.0
-    assert worst < 1e-8, worst
+    assert worst < 1e-5 * scale, worst
 
 
 def test_ideal_tracking_applies_model_at_planned_theta():
@@ -203,7 +208,8 @@ def test_open_loop_applies_the_planned_soil_and_runs_in_rollout(run):
     assert np.abs(res.ft[:, :3] - closed.ft[:, :3]).max() < 0.1 * np.abs(closed.ft[:, :3]).max()
     # rollout's state after step k is the loop's state at k+1: the controller law holds row by row
     law = res.controller.clip(res.controller.base - res.controller.kp * res.q - res.controller.kd * res.qd)
-    assert np.array_equal(law, res.tau)
+    assert np.array_equal(law, res.tau_actuator)
+    assert np.allclose(res.tau, law - res.model.opt.timestep * res.controller.kd * res.qacc, rtol=0, atol=1e-9)
     # the same steps through the Python loop: rollout is the same physics, step for step
     py = simulate(scene, use_rollout=False)
     assert np.abs(py.q - res.q).max() < 1e-10 and np.abs(py.qd - res.qd).max() < 1e-9

@@ -109,10 +109,16 @@ class Sim:
     """Physics fidelity of `twin run`. Defaults: the setting within 1 % of the converged reference on
     both paper scenes (docs/speed-accuracy.md); the paper scenes set their own fastest."""
 
-    timestep_s: float = _f(0.0005, Rule(1e-5, 0.05))
+    timestep_s: float = _f(0.002, Rule(1e-5, 0.05))
     integrator: str = _f("implicitfast", choices=("euler", "implicitfast", "implicit", "rk4"))
     soil_every_steps: int = _f(20, Rule(1, 10000))
     soil_mode: str = _f("table", choices=("closed_loop", "table", "open_loop"))
+    # how a closed-loop soil_mode is solved (twin.sim.relaxation): "relaxation" — whole-cycle passes until the
+    # wrench at every step agrees with the soil at that step's actual pose within relaxation_tolerance (of the
+    # peak); "stepwise" — evaluated during the run every soil_every_steps steps, C¹ between
+    coupling: str = _f("relaxation", choices=("relaxation", "stepwise"))
+    relaxation_tolerance: float = _f(1e-3, Rule(0.0, 0.1, True))
+    relaxation_max_passes: int = _f(8, Rule(1, 100))
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ from twin.robot.compose import (
     FT_SITE,
     INTEGRATORS,
     SCOOP_AXIS,
+    POSE_SENSORS,
     SCOOP_BODY,
     SCOOP_COM,
     SCOOP_TIP,
@@ -35,7 +36,7 @@ from twin.robot.limits import (
 )
 from twin.robot.placement import DEFAULT_AXIS_ORIGIN_M, SHOULDER_OFFSET_M, axis_frame
 from twin.robot.scoop import BRACKET_OFFSET_M, ScoopGeometry
-from twin.robot.sensor import SENSOR_MASS_KG, ft_columns, ft_from_sensordata, read_ft
+from twin.robot.sensor import SENSOR_MASS_KG, ft_columns, ft_from_sensordata, pose_from_sensordata, read_ft
 
 __all__ = [
     "ACCELERATION_LIMITS_RAD_S2",
@@ -49,11 +50,13 @@ __all__ = [
     "JOINT_NAMES",
     "POSITION_LIMITS_RAD",
     "SCOOP_AXIS",
+    "POSE_SENSORS",
     "SCOOP_BODY",
     "SCOOP_COM",
     "SCOOP_TIP",
     "SENSOR_BODY",
     "SENSOR_MASS_KG",
+    "pose_from_sensordata",
     "SHOULDER_OFFSET_M",
     "TORQUE_LIMITS_NM",
     "VELOCITY_LIMITS_RAD_S",

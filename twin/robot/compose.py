@@ -58,6 +58,16 @@ from twin.scene import Scene
 
 SCOOP_AXIS, SCOOP_TIP, SCOOP_COM, FT_SITE = "scoop_axis", "scoop_tip", "scoop_com", "ft_site"
 SCOOP_BODY = "scoop"
+#: Position- and velocity-stage frame sensors of the scoop (cheap, computed inside ``mujoco.rollout``), all
+#: in world coordinates: the dig-axis site's position and x, z axes and the scoop COM's position (the soil
+#: coupling by relaxation reads θ, h0 and the COM lever arm from them, twin.sim.relaxation); the COM frame's
+#: orientation and velocities and the ft_site's pose (the F/T reading from the integrated motion,
+#: twin.robot.sensor.ft_newton_euler).
+POSE_SENSORS = (("scoop_axis_pos", "framepos", SCOOP_AXIS), ("scoop_axis_xaxis", "framexaxis", SCOOP_AXIS),
+                ("scoop_axis_zaxis", "framezaxis", SCOOP_AXIS), ("scoop_com_pos", "framepos", SCOOP_COM),
+                ("scoop_com_quat", "framequat", SCOOP_COM), ("scoop_com_linvel", "framelinvel", SCOOP_COM),
+                ("scoop_com_angvel", "frameangvel", SCOOP_COM), ("ft_site_pos", "framepos", FT_SITE),
+                ("ft_site_quat", "framequat", FT_SITE))
 SENSOR_BODY = "ft_sensor"
 FLANGE_BODY = "tool0"
 #: Soil bin of the viewing scene: horizontal half-sizes and depth (m).
@@ -171,6 +181,11 @@ def build_spec(scene: Scene, *, viewing: bool = False) -> mujoco.MjSpec:
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname=FT_SITE)
     spec.add_sensor(name=FT_TORQUE_SENSOR, type=mujoco.mjtSensor.mjSENS_TORQUE,
                     objtype=mujoco.mjtObj.mjOBJ_SITE, objname=FT_SITE)
+    kinds = {"framepos": mujoco.mjtSensor.mjSENS_FRAMEPOS, "framexaxis": mujoco.mjtSensor.mjSENS_FRAMEXAXIS,
+             "framezaxis": mujoco.mjtSensor.mjSENS_FRAMEZAXIS, "framequat": mujoco.mjtSensor.mjSENS_FRAMEQUAT,
+             "framelinvel": mujoco.mjtSensor.mjSENS_FRAMELINVEL, "frameangvel": mujoco.mjtSensor.mjSENS_FRAMEANGVEL}
+    for name, kind, site in POSE_SENSORS:
+        spec.add_sensor(name=name, type=kinds[kind], objtype=mujoco.mjtObj.mjOBJ_SITE, objname=site)
 
     if viewing:
         origin, rot = axis_placement(scene)

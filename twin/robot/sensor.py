@@ -63,6 +63,66 @@ def ft_from_sensordata(model: mujoco.MjModel, sensordata: np.ndarray) -> np.ndar
     return -rows[..., ft_columns(model)]
 
 
+def pose_from_sensordata(model: mujoco.MjModel, sensordata: np.ndarray) -> dict[str, np.ndarray]:
+    """The scoop's pose from logged ``sensordata`` rows (N, nsensordata), by the names of
+    ``twin.robot.compose.POSE_SENSORS``: ``{name: (N, 3)}`` (world coordinates)."""
+    from twin.robot.compose import POSE_SENSORS
+
+    rows = np.asarray(sensordata, dtype=float)
+    out = {}
+    for name, _kind, _site in POSE_SENSORS:
+        i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+        if i < 0:
+            raise ValueError(f"pose_from_sensordata: the model has no {name} sensor (build it with twin.robot.build_mj_model)")
+        out[name] = rows[..., model.sensor_adr[i]:model.sensor_adr[i] + model.sensor_dim[i]]
+    return out
+
+
+def quat_to_mat(q: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotation matrices of unit quaternions (N, 4), MuJoCo's (w, x, y, z) order."""
+    w, x, y, z = (q[:, i] for i in range(4))
+    return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+                     np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+                     np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], -2)
+
+
+def ft_newton_euler(model: mujoco.MjModel, sensordata: np.ndarray, xfrc: np.ndarray, dt: float) -> np.ndarray:
+    """(N, 6) the F/T reading (:func:`read_ft`'s sign and frame) from the *integrated* motion: Newton–Euler
+    of the scoop body (the sensor's whole child subtree) with its COM acceleration and angular acceleration
+    the forward differences of the logged COM velocities, a_k = (v_{k+1} − v_k)/dt (the last row repeats
+    the one before it).
+
+    With the sensor's force f_s on the scoop (world, about the COM c) and the soil's (F, τ_c) = xfrc:
+    m a = f_s + F + m g and I ω̇ + ω × I ω = τ_s + τ_c, so f_s = m(a − g) − F, τ_s = I ω̇ + ω × I ω − τ_c, and
+    the reading is the scoop's wrench on the sensor about the ft_site origin p in the site frame:
+    R_pᵀ(−f_s), R_pᵀ(−τ_s − (c − p) × f_s).
+
+    Why not MuJoCo's force/torque sensors: they take the explicit acceleration, which under the
+    implicit integrators' stiff actuator damping differs from the integrated one by O(dt·kd/μ); this
+    reading converges with the step where theirs does not (docs/speed-accuracy.md)."""
+    pose = pose_from_sensordata(model, sensordata)
+    from twin.robot.compose import SCOOP_BODY
+
+    b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, SCOOP_BODY)
+    m = float(model.body_mass[b])
+    Ri = quat_to_mat(np.asarray(model.body_iquat[b], dtype=float)[None])[0]
+    I_body = Ri @ np.diag(model.body_inertia[b]) @ Ri.T  # about the COM, body (= scoop_com site) axes
+    v, w = pose["scoop_com_linvel"], pose["scoop_com_angvel"]
+    a, wd = np.empty_like(v), np.empty_like(w)
+    a[:-1], wd[:-1] = np.diff(v, axis=0) / dt, np.diff(w, axis=0) / dt
+    a[-1], wd[-1] = a[-2] if len(a) > 1 else 0.0, wd[-2] if len(wd) > 1 else 0.0
+    Rb = quat_to_mat(pose["scoop_com_quat"])
+    I_w = Rb @ I_body @ Rb.transpose(0, 2, 1)
+    Iw_w = np.einsum("nij,nj->ni", I_w, w)
+    f_s = m * (a - np.asarray(model.opt.gravity, dtype=float)) - xfrc[:, :3]
+    tau_s = np.einsum("nij,nj->ni", I_w, wd) + np.cross(w, Iw_w) - xfrc[:, 3:]
+    c, p = pose["scoop_com_pos"], pose["ft_site_pos"]
+    Rp = quat_to_mat(pose["ft_site_quat"])
+    force = -np.einsum("nji,nj->ni", Rp, f_s)
+    torque = -np.einsum("nji,nj->ni", Rp, tau_s + np.cross(c - p, f_s))
+    return np.hstack([force, torque])
+
+
 def read_ft(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """Wrench of the scoop on the sensor in the ``ft_site`` frame: (Fx, Fy, Fz, Tx, Ty, Tz), N and N·m.
 

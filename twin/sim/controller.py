@@ -61,6 +61,8 @@ class PlannedSoil:
     soil: np.ndarray   # (K, 5): θ (rad), h0 (m), Fx, Fz (N), M (N·m): frame A, at the axis
     xfrc: np.ndarray   # (K, 6): force and torque about the scoop COM (world), as the loop's xfrc
     tau: np.ndarray    # (K, 6): −Jᵀ xfrc, the joint torques that hold that wrench (N·m)
+    p_axis: np.ndarray | None = None  # (K, 3): the planned scoop_axis site (world, m)
+    p_com: np.ndarray | None = None   # (K, 3): the planned scoop COM (world, m)
 
     def tau_at(self, n: int, every: int = 1) -> np.ndarray:
         """(n, 6): the torques at plan samples 0…n−1 for a wrench applied at sample ``k`` as evaluated
@@ -68,6 +70,14 @@ class PlannedSoil:
         evaluated samples."""
         k = (np.arange(n) // every) * every
         return np.column_stack([np.interp(k, self.index, self.tau[:, j]) for j in range(self.tau.shape[1])])
+
+
+def loop_hold(scene: Scene) -> int:
+    """Steps the loop holds one soil evaluation over (its feedforward follows the same): 1 where every
+    step has its own wrench (open loop, the relaxation), else ``sim.soil_every_steps``."""
+    if scene.sim.soil_mode == "open_loop" or scene.sim.coupling == "relaxation":
+        return 1
+    return int(scene.sim.soil_every_steps)
 
 
 def soil_stride(every: int, dt: float) -> int:
@@ -104,7 +114,7 @@ def planned_soil(scene: Scene, plan, pin_model: pin.Model, stride: int) -> Plann
     xfrc = axis_to_com(np.asarray(plan.arc.R_A, dtype=float), fx, fz, m, p_axis, p_com)
     tau = -np.einsum("kij,ki->kj", jac, xfrc)
     soil = np.column_stack([plan.theta[at], np.full(at.size, h0), fx, fz, m])
-    return PlannedSoil(at, soil, np.ascontiguousarray(xfrc), tau)
+    return PlannedSoil(at, soil, np.ascontiguousarray(xfrc), tau, p_axis, p_com)
 
 
 def feedforward(pin_model: pin.Model, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
@@ -146,8 +156,7 @@ class Controller:
     def for_plan(scene: Scene, plan, pin_model: pin.Model, model: mujoco.MjModel) -> Controller:
         """The controller of ``plan`` on the compiled ``model`` (kp, kd, τ_max read from it)."""
         kp, kd, limit = joint_law(model)
-        every = 1 if scene.sim.soil_mode == "open_loop" else int(scene.sim.soil_every_steps)
-        soil = planned_soil(scene, plan, pin_model, soil_stride(every, plan.dt))
+        soil = planned_soil(scene, plan, pin_model, soil_stride(loop_hold(scene), plan.dt))
         tau_soil = soil.tau_at(plan.q.shape[0])  # the loop's applied wrench is smooth between evaluations
         ff = feedforward(pin_model, plan.q, plan.qd, plan.qdd) + tau_soil
         base = ff + kp * plan.q + kd * plan.qd

@@ -52,6 +52,8 @@ class SoilForcing(Protocol):
 
     def point(self, theta: float, h0: float) -> tuple[float, float, float]: ...
 
+    def many(self, theta: np.ndarray, h0: np.ndarray) -> np.ndarray: ...
+
     def stats(self) -> dict[str, int]: ...
 
 
@@ -66,6 +68,10 @@ class FullModel:
     def point(self, theta: float, h0: float) -> tuple[float, float, float]:
         return W.soil_point(self.params, theta, h0)  # looked up at call time (tests replace it)
 
+    def many(self, theta: np.ndarray, h0: np.ndarray) -> np.ndarray:
+        """(N, 3) Fx, Fz, M at N points: the full model, vectorised (the relaxation's form)."""
+        return W.soil_many(self.params, theta, h0)
+
     def stats(self) -> dict[str, int]:
         return {}
 
@@ -79,6 +85,7 @@ class Table:
         hi = max(float(plan.arc.theta3), math.pi) + math.radians(1.0)
         self.table = W.SoilTable(params, -math.radians(1.0), hi, float(plan.arc.h0))
         self.point = self.table.lookup
+        self.many = self.table.lookup_many
 
     def stats(self) -> dict[str, int]:
         return {"table_extended_columns": self.table.extended_columns,
@@ -108,6 +115,9 @@ class Planned:
 
     def point(self, theta: float, h0: float) -> tuple[float, float, float]:
         raise TypeError("open_loop precomputes its wrench; it has no per-pose point")
+
+    def many(self, theta: np.ndarray, h0: np.ndarray) -> np.ndarray:
+        raise TypeError("open_loop precomputes its wrench; it has no per-pose evaluation")
 
     def stats(self) -> dict[str, int]:
         return {}

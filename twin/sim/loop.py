@@ -23,11 +23,13 @@ import mujoco
 import numpy as np
 
 from twin import robot
-from twin.robot.sensor import ft_from_sensordata as ft_rows
+from twin.robot.sensor import ft_newton_euler
 from twin.scene import Scene
 from twin.sim import faults as F
 from twin.sim import stability
 from twin.sim.controller import Controller
+from twin.sim.relaxation import Coupling, Relaxation, relax
+from twin.sim.wrench import axis_to_com
 from twin.sim.forcing import (
     BELOW_SURFACE,
     HOLDS,
@@ -120,6 +122,8 @@ class LoopResult:
     timings: dict = field(default_factory=dict)
     fast_path: dict = field(default_factory=dict)  # the strategy's counters, the held wrench's largest jump
     stability: dict = field(default_factory=dict)  # twin.sim.stability.assess of the scene's integrator
+    tau_actuator: np.ndarray | None = None  # (N, 6) data.actuator_force: the clipped law at (q_k, q̇_k); ``tau``
+    #                                         is the torque the integrated step applied (effective_torque)
 
 
 class Prepared(NamedTuple):
@@ -148,8 +152,32 @@ def _progress_bar(scene: Scene, n: int, progress: bool):
     return tqdm(total=n, unit="step", file=sys.stderr, desc=f"twin run {scene.name}", mininterval=0.5)
 
 
-def _step_all(run: Run, ideal: bool, use_rollout: bool) -> None:
-    """Choose the stepper (module docstring) and run every step; q̈ of the rollout paths is effective."""
+def _coupling(scene: Scene, plan, ctrl: Controller, forcing, n: int) -> Coupling:
+    """The relaxation's inputs: pass 0 is the soil at every step's planned θ and h0, moved to the COM
+    along the controller's planned poses (linear between its samples, 10 ms apart)."""
+    ps, k = ctrl.soil, np.arange(n)
+    R_A = np.asarray(plan.arc.R_A, dtype=float)
+    h0 = float(plan.arc.h0)
+    guess = np.asarray(forcing.many(plan.theta[:n], np.full(n, h0)), dtype=float)
+    assert ps.p_axis is not None and ps.p_com is not None
+    p_axis, p_com = (np.column_stack([np.interp(k, ps.index, p[:, j]) for j in range(3)]) for p in (ps.p_axis, ps.p_com))
+    guess_xfrc = axis_to_com(R_A, guess[:, 0], guess[:, 1], guess[:, 2], p_axis, p_com)
+    k_D = int(np.searchsorted(plan.t, plan.timing.t_D - 1e-12))
+    return Coupling(forcing.many, R_A, np.asarray(plan.arc.axis_origin, dtype=float), h0, k_D, guess, guess_xfrc)
+
+
+def _step_all(run: Run, ideal: bool, use_rollout: bool, relax_with: tuple | None = None) -> Relaxation | None:
+    """Choose the stepper (module docstring) and run every step; q̈ of the rollout paths is effective.
+    ``relax_with`` = (Coupling, tolerance, max passes): try the relaxation first; returns how it went."""
+    relaxed = None
+    if relax_with is not None and use_rollout and not ideal:
+        q0, qd0 = run.d.qpos.copy(), run.d.qvel.copy()
+        qd_end, relaxed = relax(run, *relax_with)
+        if qd_end is not None:
+            _effective_qacc(run, qd_end)
+            return relaxed
+        mujoco.mj_resetData(run.model, run.d)  # not converged: step it (twin.sim.relaxation)
+        run.d.qpos[:], run.d.qvel[:] = q0, qd0
     if run.open_xfrc is not None and use_rollout and not ideal:
         qd_end = open_loop_rollout(run)
     elif run.pose is not None and run.every >= ROLLOUT_MIN_HOLD and use_rollout and not ideal:
@@ -160,7 +188,14 @@ def _step_all(run: Run, ideal: bool, use_rollout: bool) -> None:
             held.close()
     else:
         python_steps(run)
-        return
+        _effective_qacc(run, run.d.qvel.copy())
+        return relaxed
+    _effective_qacc(run, qd_end)
+    return relaxed
+
+
+def _effective_qacc(run: Run, qd_end: np.ndarray) -> None:
+    """q̈ of the rollout paths: (q̇_{k+1} − q̇_k)/dt; a bad state is named at its step."""
     lg = run.logs
     lg.qacc[:-1] = np.diff(lg.qd, axis=0) / run.dt
     lg.qacc[-1] = (qd_end - lg.qd[-1]) / run.dt
@@ -170,27 +205,52 @@ def _step_all(run: Run, ideal: bool, use_rollout: bool) -> None:
         run.watch.check(kb, run.dt, float(lg.soil[kb, 0]))
 
 
+def effective_torque(model: mujoco.MjModel, force: np.ndarray, tau_cmd: np.ndarray, qacc: np.ndarray,
+                     ctrl: Controller) -> np.ndarray:
+    """The joint torques that move the arm as integrated (N, 6). The implicit integrators take the
+    actuators' damping at the end of the step: (M + dt·kd·I) q̈ = τ(q_k, q̇_k) + Jᵀw − c, so the torque the
+    step applies is τ − dt·kd·q̈ with q̈ = (q̇_{k+1} − q̇_k)/dt, and M q̈ + c − Jᵀw = τ − dt·kd·q̈ holds row
+    by row (tests/test_sim.py). The actuator force itself (``data.actuator_force``) carries an O(dt·kd/μ)
+    artefact of the stiff damping (μ the smallest modal inertia): at 2 ms it puts 0.55 % into the peak
+    torques that this torque does not have (docs/speed-accuracy.md). A saturated joint's force is clamped,
+    so its damping derivative is zero and its torque is the clamped force. Explicit integrators: τ."""
+    if model.opt.integrator not in (int(mujoco.mjtIntegrator.mjINT_IMPLICIT), int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST)):
+        return force
+    free = np.abs(tau_cmd) <= ctrl.limit
+    return np.where(free, force - float(model.opt.timestep) * ctrl.kd * qacc, force)
+
+
 def _finish(scene: Scene, plan, model, ctrl: Controller, logs: Logs, forcing, hold: str, every: int,
-            rolled: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
-    """Held rows, F/T, the law and its checks: (ft, tau_cmd, tau, fast_path)."""
+            rolled: bool, relaxed: Relaxation | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict, np.ndarray]:
+    """Held rows, F/T, the law and its checks: (ft, tau_cmd, tau, fast_path, actuator force)."""
     dt = float(model.opt.timestep)
-    if forcing.closed:
+    coupled = relaxed is not None and relaxed.converged
+    if coupled:
+        every, held_err = 1, 0.0
+    elif forcing.closed:
         held_err = fill_held(logs.soil, logs.evaluated, every, hold)
     else:
         held_err = 0.0
     tau_cmd = ctrl.base - ctrl.kp * logs.q - ctrl.kd * logs.qd  # the law before clipping
-    tau = ctrl.clip(tau_cmd) if rolled else logs.tau  # rollout: the actuators applied the clipped law
-    ft = ft_rows(model, logs.sens)
+    force = ctrl.clip(tau_cmd) if rolled else logs.tau  # rollout: the actuators applied the clipped law
+    if not np.allclose(ctrl.clip(tau_cmd), force, rtol=0, atol=1e-9 * max(1.0, ctrl.kp)):
+        k = int(np.abs(ctrl.clip(tau_cmd) - force).max(axis=1).argmax())
+        raise F.fault(k, k * dt, float(logs.soil[k, 0]), "applied actuator force differs from the clipped control law")
+    tau = effective_torque(model, force, tau_cmd, logs.qacc, ctrl)
+    fast_force = force
+    ft = ft_newton_euler(model, logs.sens, logs.xfrc, dt)  # the integrated motion's reading (its docstring)
     for name, arr in (("q", logs.q), ("qd", logs.qd), ("qacc", logs.qacc), ("tau", tau), ("ft", ft),
                       ("soil", logs.soil)):
         if not np.isfinite(arr).all():
             k = int(np.flatnonzero(~np.isfinite(arr).all(axis=1))[0])
             raise F.fault(k, k * dt, float(logs.soil[k, 0]), f"non-finite {name} in the log")
-    if not np.allclose(ctrl.clip(tau_cmd), tau, rtol=0, atol=1e-9 * max(1.0, ctrl.kp)):
-        k = int(np.abs(ctrl.clip(tau_cmd) - tau).max(axis=1).argmax())
-        raise F.fault(k, k * dt, float(logs.soil[k, 0]), "applied actuator force differs from the clipped control law")
     fast = {**forcing.stats(), "held_wrench_max_error_N": held_err, "hold": hold if every > 1 else "none"}
-    return ft, tau_cmd, tau, fast
+    if relaxed is not None:
+        fast.update({"coupling": "relaxation" if coupled else "stepwise (relaxation did not converge)",
+                     "relaxation_passes": relaxed.passes, "relaxation_residual": relaxed.residual})
+    elif forcing.closed:
+        fast["coupling"] = "stepwise"
+    return ft, tau_cmd, tau, fast, fast_force
 
 
 def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = False,
@@ -226,15 +286,20 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
     body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, robot.SCOOP_BODY)
     run = Run(model, d, body, ctrl.base, every, hold, pose, None if planned is None else planned.xfrc, logs,
               Watch(d, bar), plan.q if ideal else None, plan.qd if ideal else None)
+    relax_with = None
+    if forcing.closed and scene.sim.coupling == "relaxation":
+        relax_with = (_coupling(scene, plan, ctrl, forcing, n), float(scene.sim.relaxation_tolerance),
+                      int(scene.sim.relaxation_max_passes))
     t_loop = time.perf_counter()
     try:
-        _step_all(run, ideal, use_rollout)
+        relaxed = _step_all(run, ideal, use_rollout, relax_with)
     finally:
         if bar is not None:
             bar.close()
     loop_wall = time.perf_counter() - t_loop
-    rolled = use_rollout and not ideal and (not forcing.closed or every >= ROLLOUT_MIN_HOLD)
-    ft, tau_cmd, tau, fast = _finish(scene, plan, model, ctrl, logs, forcing, hold, every, rolled)
+    coupled = relaxed is not None and relaxed.converged
+    rolled = use_rollout and not ideal and (coupled or not forcing.closed or every >= ROLLOUT_MIN_HOLD)
+    ft, tau_cmd, tau, fast, force = _finish(scene, plan, model, ctrl, logs, forcing, hold, every, rolled, relaxed)
     return LoopResult(scene, plan, model, ctrl, np.arange(n) * float(model.opt.timestep), logs.q, logs.qd,
                       logs.qacc, tau_cmd, tau, ft, SoilLog(logs.soil), logs.evaluated, logs.xfrc, loop_wall,
-                      timings={"prepare_s": t_prep}, fast_path=fast, stability=stab)
+                      timings={"prepare_s": t_prep}, fast_path=fast, stability=stab, tau_actuator=force)

@@ -35,6 +35,17 @@ def axis_to_com(R_A: np.ndarray, Fx, Fz, M, p_axis: np.ndarray, p_com: np.ndarra
     return np.hstack([F, tau])
 
 
+def axis_pose(R_A: np.ndarray, axis_origin: np.ndarray, h0: float, p_site: np.ndarray, x_site: np.ndarray,
+              z_site: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """θ and h0 of N actual poses (module docstring), from the scoop_axis site's position and its x and z
+    axes in world coordinates (N, 3): θ = atan2(−a₀·z, a₀·x) with a₀ = R_A[:, 0] (θ < −π/2 wrapped by
+    2π, as the loop does), h0_act = h0 + R_A[:, 2]·(p − axis_origin)."""
+    a0, a2 = R_A[:, 0], R_A[:, 2]
+    th = np.arctan2(-(z_site @ a0), x_site @ a0)
+    th = np.where(th < -math.pi / 2, th + 2 * math.pi, th)
+    return th, h0 + (p_site - axis_origin) @ a2
+
+
 #: Columns added to the table's h0 range at a time when the arm leaves it (each costs one
 #: vectorised evaluation of the full model over the θ grid, ~12 ms per column).
 EXTEND_COLUMNS = 8
@@ -66,6 +77,7 @@ class SoilTable:
         self.j_lo, self.j_hi = j_lo, half
         # per column (h), one (Fx, Fz, M) tuple per θ node (cheap scalar reads); None until needed
         self._cols: list[list[tuple[float, float, float]] | None] = [None] * (half - j_lo + 1)
+        self._arrays: dict[int, np.ndarray] = {}  # grid index j → (n_t, 3) the same column as an array
         self.extended_columns = 0
         self.fallback = 0
         self.t0 = float(self.th[0])
@@ -92,6 +104,7 @@ class SoilTable:
                 raise ValueError(f"soil table has non-finite entries at h0 = {h:.6g} m")
             col = list(zip(F[:, 0].tolist(), F[:, 1].tolist(), np.asarray(M).tolist()))
             self._cols[k] = col
+            self._arrays[j] = np.column_stack([F[:, 0], F[:, 1], np.asarray(M, dtype=float)])
         return col
 
     @property
@@ -145,6 +158,47 @@ class SoilTable:
         return (w00 * a[0] + w01 * b[0] + w10 * c[0] + w11 * d[0],
                 w00 * a[1] + w01 * b[1] + w10 * c[1] + w11 * d[1],
                 w00 * a[2] + w01 * b[2] + w10 * c[2] + w11 * d[2])
+
+
+    def lookup_many(self, theta: np.ndarray, h0: np.ndarray) -> np.ndarray:
+        """(N, 3) Fx, Fz, M at N points: the same bilinear values :meth:`lookup` gives one by one (the
+        grid grows the same way, points it cannot cover go to the full model, counted in ``fallback``)."""
+        theta, h0 = np.asarray(theta, dtype=float), np.asarray(h0, dtype=float)
+        out = np.empty((theta.size, 3))
+        x = (theta - self.t0) * self.dt_inv
+        jf = (h0 - self.h_ref) * self.dh_inv
+        j = np.floor(jf).astype(np.int64)
+        inside = (x >= 0.0) & (x <= self.nt1)
+        if inside.any():
+            for jj in (int(j[inside].min()), int(j[inside].max())):
+                if jj < self.j_lo or jj + 1 > self.j_hi:
+                    self._extend_to(jj)
+        cover = inside & (j >= self.j_lo) & (j + 1 <= self.j_hi)
+        if cover.any():
+            jc = j[cover]
+            lo = int(jc.min())
+            for jj in range(lo, int(jc.max()) + 2):
+                if jj not in self._arrays:
+                    self._column(jj)
+            grid = np.stack([self._arrays[jj] for jj in range(lo, int(jc.max()) + 2)])  # (cols, n_t, 3)
+            xc = x[cover]
+            i = np.minimum(xc.astype(np.int64), self.nt1 - 1)
+            u, v = (xc - i)[:, None], (jf[cover] - jc)[:, None]
+            c = jc - lo
+            out[cover] = ((1 - u) * (1 - v) * grid[c, i] + (1 - u) * v * grid[c + 1, i]
+                          + u * (1 - v) * grid[c, i + 1] + u * v * grid[c + 1, i + 1])
+        rest = ~cover
+        if rest.any():
+            self.fallback += int(rest.sum())
+            sf = evaluate(self.params, theta[rest], h0[rest])
+            out[rest] = np.column_stack([sf.F[:, 0], sf.F[:, 1], np.asarray(sf.M, dtype=float)])
+        return out
+
+
+def soil_many(params: SoilParams, theta: np.ndarray, h0: np.ndarray) -> np.ndarray:
+    """(N, 3) Fx, Fz, M of the full soil model at N points (one vectorised evaluation)."""
+    sf = evaluate(params, np.asarray(theta, dtype=float), np.asarray(h0, dtype=float))
+    return np.column_stack([sf.F[:, 0], sf.F[:, 1], np.asarray(sf.M, dtype=float)])
 
 
 def soil_point(params: SoilParams, theta: float, h0: float) -> tuple[float, float, float]:

@@ -1,0 +1,146 @@
+"""The soil coupled to the arm by relaxation: whole-cycle passes to the closed loop's fixed point.
+
+The closed loop asks, at every step k, for the soil wrench at the scoop's *actual* pose x_k, and x_k
+depends on the wrenches of the steps before it. Stepping that in Python (an evaluation, then the held
+steps in ``mujoco.rollout``, :class:`twin.sim.steppers.HeldRollout`) costs a rollout call and a dozen
+small array operations per evaluation. Relaxation (waveform relaxation, Gauss–Jacobi in time) solves
+the same equations a whole cycle at a time:
+
+    w⁰_k = w(planned pose at step k)                 (the controller's planned soil, spec §1)
+    x^i  = rollout(w^i)                              (every step in one ``mujoco.rollout`` call)
+    w^{i+1}_k = w(x^i_k)                             (θ, h0 and the COM lever arm of every step
+                                                      from position-stage pose sensors, one
+                                                      vectorised table lookup, twin.sim.wrench)
+
+and stops at the first pass i whose residual
+
+    r^i = max_k |F(x^i_k) − F^i_k| / max_k |F|   (and the same for the moment M)
+
+is at most ``sim.relaxation_tolerance``. The run then *is* pass i: its applied wrench differs from
+the soil model at its own actual pose by at most r^i of the peak at every step, which is the closed
+loop evaluated at every step (``soil_every_steps = 1``) to that tolerance, with no hold between
+evaluations. Because the map from wrenches to poses is causal, the passes converge; with the planned
+soil in the feedforward the arm follows the plan to micrometres, so pass 0 usually meets the
+tolerance already (one rollout). A scene whose passes do not converge in
+``sim.relaxation_max_passes`` (a soft arm on a heavy soil) returns ``None``: the loop then steps it
+(``coupling = "stepwise"``) and says so in ``fast_path``.
+
+During the lift D–E the soil acts at the actual θ with h0 frozen at its value on the last step before
+D, as the stepped loop does (twin.sim.forcing.PoseSoil).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from twin import robot
+from twin.sim import faults as F
+from twin.sim.forcing import BELOW_SURFACE
+from twin.sim.steppers import SPEC_CONTROL, SPEC_STATE, Run, state_slices
+from twin.sim.wrench import axis_pose, axis_to_com
+
+
+@dataclass(frozen=True)
+class Relaxation:
+    """How the passes went."""
+
+    passes: int        # rollouts run
+    residual: float    # r of the last pass (module docstring)
+    converged: bool
+
+
+@dataclass(eq=False)
+class Coupling:
+    """What the passes need besides the :class:`Run`: the forcing's vectorised wrench, frame A, the lift."""
+
+    many: object             # (θ (N,), h0 (N,)) -> (N, 3) Fx, Fz, M (twin.sim.forcing.SoilForcing.many)
+    R_A: np.ndarray          # (3, 3)
+    axis_origin: np.ndarray  # (3,)
+    h0: float                # the planned axis height (m)
+    k_D: int                 # first step of the lift (h0 frozen from there)
+    guess: np.ndarray        # (N, 3) Fx, Fz, M of pass 0 (the planned soil)
+    guess_xfrc: np.ndarray   # (N, 6) its xfrc rows
+
+
+def residual(evaluated: np.ndarray, applied: np.ndarray) -> float:
+    """r = max(max|ΔF| / peak|F|, max|ΔM| / peak|M|) over the steps, (N, 3) rows Fx, Fz, M; 0 without load."""
+    r = 0.0
+    dF = np.hypot(evaluated[:, 0] - applied[:, 0], evaluated[:, 1] - applied[:, 1])
+    peak_F = max(float(np.hypot(evaluated[:, 0], evaluated[:, 1]).max()), float(np.hypot(applied[:, 0], applied[:, 1]).max()))
+    if peak_F > 1e-9:
+        r = float(dF.max()) / peak_F
+    peak_M = max(float(np.abs(evaluated[:, 2]).max()), float(np.abs(applied[:, 2]).max()))
+    if peak_M > 1e-9:
+        r = max(r, float(np.abs(evaluated[:, 2] - applied[:, 2]).max()) / peak_M)
+    return r
+
+
+def _evaluate(run: Run, c: Coupling, sens: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """θ, h0 (N, 2), the soil (N, 3) and its xfrc rows (N, 6) at the poses of a pass's sensor rows."""
+    pose = robot.pose_from_sensordata(run.model, sens)
+    th, hh = axis_pose(c.R_A, c.axis_origin, c.h0, pose["scoop_axis_pos"], pose["scoop_axis_xaxis"],
+                       pose["scoop_axis_zaxis"])
+    if 0 < c.k_D < hh.size:
+        hh[c.k_D:] = hh[c.k_D - 1]
+    low = np.flatnonzero(hh <= 0.0)
+    if low.size:
+        k = int(low[0])
+        raise F.fault(k, k * run.dt, float(th[k]), BELOW_SURFACE.format(hh[k]))
+    w = np.asarray(c.many(th, hh), dtype=float)
+    bad = np.flatnonzero(~np.isfinite(w).all(axis=1))
+    if bad.size:
+        k = int(bad[0])
+        raise F.fault(k, k * run.dt, float(th[k]), f"soil wrench is not finite (Fx, Fz, M = {w[k].tolist()})")
+    xf = axis_to_com(c.R_A, w[:, 0], w[:, 1], w[:, 2], pose["scoop_axis_pos"], pose["scoop_com_pos"])
+    return np.column_stack([th, hh]), w, xf
+
+
+def relax(run: Run, c: Coupling, tolerance: float, max_passes: int) -> tuple[np.ndarray | None, Relaxation]:
+    """Passes until the residual is within ``tolerance`` (module docstring). On success fills ``run.logs``
+    (q, q̇, sensors, xfrc, soil, evaluated) with the accepted pass and returns q̇ after its last step; else
+    ``(None, …)`` with the logs of no use."""
+    model, d, logs, n = run.model, run.d, run.logs, run.n
+    st, ct = state_slices(model, SPEC_STATE), state_slices(model, SPEC_CONTROL)
+    init = np.empty((1, mujoco.mj_stateSize(model, SPEC_STATE)))
+    mujoco.mj_getState(model, d, init[0], SPEC_STATE)
+    control = np.zeros((1, n, mujoco.mj_stateSize(model, SPEC_CONTROL)))
+    control[0, :, ct["CTRL"]] = run.base
+    x0 = ct["XFRC_APPLIED"].start + 6 * run.body
+    state = np.empty((1, n, init.shape[1]))
+    sens = np.empty((1, n, model.nsensordata))
+    applied, xf = c.guess, c.guess_xfrc
+    r, passes = np.inf, 0
+    with rollout.Rollout(nthread=0) as pool:
+        while passes < max_passes:
+            control[0, :, x0:x0 + 6] = xf
+            pool.rollout([model], [d], init, control, control_spec=SPEC_CONTROL, state=state, sensordata=sens,
+                         nstep=n, skip_checks=True)
+            passes += 1
+            if run.watch.any():
+                logs.q[0], logs.qd[0] = init[0, st["QPOS"]], init[0, st["QVEL"]]
+                logs.q[1:], logs.qd[1:] = state[0, :-1, st["QPOS"]], state[0, :-1, st["QVEL"]]
+                kb = F.first_bad_step(logs.q, logs.qd)
+                run.watch.check(n - 1 if kb is None else kb, run.dt, 0.0)
+            pose, w, xf_next = _evaluate(run, c, sens[0])
+            r = residual(w, applied)
+            if passes == 1:
+                run.watch.advance(n)
+            if r <= tolerance:
+                break
+            applied, xf = w, xf_next
+    if r > tolerance:
+        return None, Relaxation(passes, r, False)
+    logs.q[0], logs.qd[0] = init[0, st["QPOS"]], init[0, st["QVEL"]]
+    logs.q[1:] = state[0, :-1, st["QPOS"]]
+    logs.qd[1:] = state[0, :-1, st["QVEL"]]
+    logs.sens[:] = sens[0]
+    logs.xfrc[:] = xf
+    logs.soil[:, 0:2] = pose
+    logs.soil[:, 2:5] = applied
+    logs.evaluated[:] = True
+    mujoco.mj_setState(model, d, state[0, -1], SPEC_STATE)
+    return state[0, -1, st["QVEL"]].copy(), Relaxation(passes, r, True)

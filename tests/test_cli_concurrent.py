@@ -6,7 +6,8 @@ import signal
 
 from twin_cli import EARTH, FAST, error_line, snapshot, start, twin, wait_for
 
-SLOW = [*FAST, "--set", "sim.soil_mode=closed_loop", "--set", "sim.soil_every_steps=1"]
+SLOW = [*FAST, "--set", "sim.soil_mode=closed_loop", "--set", "sim.soil_every_steps=1",
+        "--set", "sim.coupling=stepwise"]  # every step in Python: a run long enough to overlap
 
 
 def test_a_second_command_on_the_same_directory_stops_naming_the_first(tmp_path):

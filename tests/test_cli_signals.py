@@ -19,7 +19,8 @@ from twin_cli import (
 
 #: The full soil model every step in the Python loop: about 20 s of loop on this machine, so a signal sent
 #: once the process has used 5 s of CPU (imports and planning take about 3.5 s) lands in the loop.
-SLOW = [*FAST, "--set", "sim.soil_mode=closed_loop", "--set", "sim.soil_every_steps=1"]
+SLOW = [*FAST, "--set", "sim.soil_mode=closed_loop", "--set", "sim.soil_every_steps=1",
+        "--set", "sim.coupling=stepwise"]  # every step in Python: a run long enough to signal
 IN_THE_LOOP_CPU_S = 5.0
 
 

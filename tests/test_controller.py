@@ -54,7 +54,8 @@ def _planned_xfrc(scene, plan, m, k):
 
 @pytest.mark.parametrize("mode", ["table", "open_loop"])
 def test_feedforward_is_rnea_with_the_planned_soil_wrench(mode):
-    scene = load_scene("scenes/paper-earth.toml", [*FAST, *HEAVY, f"sim.soil_mode={mode}", "sim.soil_every_steps=7"])
+    scene = load_scene("scenes/paper-earth.toml", [*FAST, *HEAVY, f"sim.soil_mode={mode}", "sim.soil_every_steps=7",
+                                                         "sim.coupling=stepwise"])  # the held loop's stride
     pr = prepare(scene)
     c, plan, pm = pr.controller, pr.plan, pr.pin_model
     pd = pm.createData()

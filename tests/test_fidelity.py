@@ -170,7 +170,7 @@ def _line(res, f0: float) -> float:
 
 def test_ft_stream_has_no_staircase_at_the_update_frequency():
     every, dt = 50, 0.001
-    sets = ["dig.omega_deg_s=10", f"sim.timestep_s={dt}", "sim.soil_mode=table"]
+    sets = ["dig.omega_deg_s=10", f"sim.timestep_s={dt}", "sim.soil_mode=table", "sim.coupling=stepwise"]
     sc = load_scene("scenes/paper-earth.toml", [*sets, f"sim.soil_every_steps={every}"])
     f0 = 1.0 / (every * dt)
     smooth = simulate(sc)

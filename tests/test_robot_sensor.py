@@ -101,7 +101,8 @@ def test_read_ft_uses_the_sensor_addresses_not_the_sensordata_layout():
                     objname=R.SCOOP_TIP)
     m_plain = R.build_mj_model(scene)
     m = spec.compile()
-    assert m.nsensordata == m_plain.nsensordata + 4
+    n_pose = sum(m_plain.sensor(name).dim[0] for name, _, _ in R.POSE_SENSORS)  # deleted above, not re-added
+    assert m.nsensordata == m_plain.nsensordata - n_pose + 4
     assert m.sensor("ft_force").adr[0] == 1 and m_plain.sensor("ft_force").adr[0] == 0
     assert (R.ft_columns(m) == R.ft_columns(m_plain) + 1).all()
     d, dp = mujoco.MjData(m), mujoco.MjData(m_plain)

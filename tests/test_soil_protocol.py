@@ -109,6 +109,7 @@ def test_a_second_model_drives_the_closed_loop_without_touching_it(toy):
 
     scene = load_scene("scenes/paper-earth.toml", [
         "sim.timestep_s=0.004", "dig.omega_deg_s=10", "sim.soil_mode=closed_loop", "sim.soil_every_steps=1",
+            "sim.coupling=stepwise",  # stepwise: the applied wrench is the model at the logged pose, exactly
         f"model.soil_model={toy.name}"])
     res = simulate(scene, progress=False)
     k = np.flatnonzero(res.evaluated)

@@ -24,7 +24,8 @@ from twin.sim.verdict import (
 
 # 2 ms with the soil every 5 steps: the fast setting whose held wrench stays within the verdict's 1 % here
 # (every 10 or more at 2 ms strays 3.5–4.6 % on this soil at ω = 10 °/s)
-FAST = ["dig.omega_deg_s=10", "sim.timestep_s=0.002", "sim.soil_mode=table", "sim.soil_every_steps=5"]
+FAST = ["dig.omega_deg_s=10", "sim.timestep_s=0.002", "sim.soil_mode=table", "sim.soil_every_steps=5",
+        "sim.coupling=stepwise"]
 OVERLOAD = ["dig.axis_height_m=0.04", "scoop.width_m=0.08"]
 HEAVY = ["soil.cohesion_pa=3500", "soil.friction_angle_deg=50", "soil.density_kg_m3=3000",
          "soil.tool_friction_angle_deg=50", "soil.adhesion_pa=5000", "soil.surcharge_kg_m2=100"]
@@ -66,7 +67,7 @@ def test_saturation_and_lost_axis_are_reasons_with_the_required_torque(heavy):
     need = v.numbers["peak_required_tau_Nm"]
     lim = heavy.controller.limit
     assert sat[3] > 0 and need[3] > lim[3]                     # what the law asked for, unclipped
-    assert np.abs(heavy.tau).max(axis=0)[3] <= lim[3] + 1e-9   # what the arm applied: clipped
+    assert np.abs(heavy.tau_actuator).max(axis=0)[3] <= lim[3] + 1e-9   # the actuator's force: clipped
     assert np.array_equal(need, np.abs(heavy.tau_cmd).max(axis=0))
 
 

@@ -2,8 +2,8 @@
 
 The scene set of the target: Latin-hypercube points of every Table 1 soil key × 2–4 cm depth
 (``dig.axis_height_m`` 0.06–0.08 m at r = 0.1 m), crossed with Earth and Mars gravity, on a base scene
-(default ``scenes/paper-earth.toml``: table mode, wrench held 50 steps, 1 ms; each scene runs at those
-settings, as ``twin run`` would run it).
+(default ``scenes/paper-earth.toml``: the scene defaults, 2 ms, the soil table read at every step's actual
+pose, coupled by relaxation; each scene runs at those settings, as ``twin run`` would run it).
 
 1. Where the time of one scene goes, in this process with warm caches (medians over ``--profile-scenes``):
    plan (ruckig timing and sampling of the cached IK path), feedforward (the controller's RNEA over the
@@ -144,7 +144,7 @@ def markdown(r: dict) -> str:
                      ("plan_s", "plan: ruckig timing + sampling of the cached IK path"),
                      ("feedforward_s", "controller feedforward from the path-dynamics tables"),
                      ("table_and_setup_s", "soil table columns + loop setup"),
-                     ("loop_s", "loop (mujoco.rollout between soil evaluations)"),
+                     ("loop_s", "loop (relaxation: whole-cycle mujoco.rollout passes + vectorised soil lookups)"),
                      ("metrics_s", "metrics, split, verdict"),
                      ("per_scene_s", "**one scene**"),
                      ("bare_physics_s", "floor: bare physics of the same steps (one rollout, no soil)"),

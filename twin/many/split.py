@@ -9,16 +9,15 @@ applied torque splits as
         gravity     motion                  soil
 
 evaluated with Pinocchio (``computeGeneralizedGravity``, ``rnea``, ``computeFrameJacobian``) from the
-logged q, q̇ and applied wrench; q̈ is MuJoCo's forward acceleration at that logged state and control
-(``mj_forward``: the explicit q̈ the step used, not the integrator's effective one), so the three
-terms sum to the logged torque up to the two engines' rounding (tests/test_size.py).
+logged q, q̇, q̈ and applied wrench. The logged q̈ is the integrated one, (q̇_{k+1} − q̇_k)/dt, and the logged
+torque the one that step applied (τ − dt·kd·q̈ under the implicit integrators, twin.sim.loop.effective_torque),
+so the three terms sum to the logged torque up to the two engines' rounding (tests/test_size.py).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 
@@ -39,24 +38,11 @@ class Split:
         return self.gravity_Nm + self.motion_Nm + self.soil_Nm - self.tau_Nm
 
 
-def forward_qacc(res, k: int) -> np.ndarray:
-    """MuJoCo's q̈ at logged step k: state (q, q̇), control row and applied xfrc of that step."""
-    m = res.model
-    d = mujoco.MjData(m)
-    bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, robot.SCOOP_BODY)
-    d.qpos[:] = res.q[k]
-    d.qvel[:] = res.qd[k]
-    d.ctrl[:] = res.controller.base[k]
-    d.xfrc_applied[bid] = res.xfrc[k]
-    mujoco.mj_forward(m, d)
-    return d.qacc.copy()
-
-
 def split_at(res, k: int, pin_model) -> Split:
     """The split of the logged torque ``res.tau[k]`` (module docstring); ``pin_model`` of the same scene."""
     data = pin_model.createData()
     q, qd = res.q[k], res.qd[k]
-    qdd = forward_qacc(res, k)
+    qdd = np.asarray(res.qacc[k], dtype=float)
     g = pin.computeGeneralizedGravity(pin_model, data, q).copy()
     full = pin.rnea(pin_model, data, q, qd, qdd).copy()
     fid = pin_model.getFrameId(robot.SCOOP_COM)

@@ -28,8 +28,6 @@ from twin.scene import Scene
 from twin.sim import faults as F
 from twin.sim import stability
 from twin.sim.controller import Controller
-from twin.sim.relaxation import Coupling, Relaxation, relax
-from twin.sim.wrench import axis_to_com
 from twin.sim.forcing import (
     BELOW_SURFACE,
     HOLDS,
@@ -38,6 +36,7 @@ from twin.sim.forcing import (
     fill_held,
     make_forcing,
 )
+from twin.sim.relaxation import Coupling, Relaxation, relax
 from twin.sim.steppers import (
     ROLLOUT_MIN_HOLD,
     HeldRollout,
@@ -47,6 +46,7 @@ from twin.sim.steppers import (
     open_loop_rollout,
     python_steps,
 )
+from twin.sim.wrench import axis_to_com
 from twin.soil import SoilParams
 from twin.trajectory import plan_scene
 from twin.trajectory.plan import Plan

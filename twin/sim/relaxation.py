@@ -22,8 +22,9 @@ loop evaluated at every step (``soil_every_steps = 1``) to that tolerance, with 
 evaluations. Because the map from wrenches to poses is causal, the passes converge; with the planned
 soil in the feedforward the arm follows the plan to micrometres, so pass 0 usually meets the
 tolerance already (one rollout). A scene whose passes do not converge in
-``sim.relaxation_max_passes`` (a soft arm on a heavy soil) returns ``None``: the loop then steps it
-(``coupling = "stepwise"``) and says so in ``fast_path``.
+``sim.relaxation_max_passes``, or whose residual stops shrinking (an arm that saturates and sags off the
+arc: the pose then depends strongly on the wrench), returns ``None``: the loop then steps it
+(``coupling = "stepwise"``, every ``soil_every_steps``) and says so in ``fast_path``.
 
 During the lift D–E the soil acts at the actual θ with h0 frozen at its value on the last step before
 D, as the stepped loop does (twin.sim.forcing.PoseSoil).
@@ -31,6 +32,7 @@ D, as the stepped loop does (twin.sim.forcing.PoseSoil).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -57,7 +59,7 @@ class Relaxation:
 class Coupling:
     """What the passes need besides the :class:`Run`: the forcing's vectorised wrench, frame A, the lift."""
 
-    many: object             # (θ (N,), h0 (N,)) -> (N, 3) Fx, Fz, M (twin.sim.forcing.SoilForcing.many)
+    many: Callable[[np.ndarray, np.ndarray], np.ndarray]  # (θ, h0) (N,) -> (N, 3) Fx, Fz, M (SoilForcing.many)
     R_A: np.ndarray          # (3, 3)
     axis_origin: np.ndarray  # (3,)
     h0: float                # the planned axis height (m)
@@ -113,7 +115,7 @@ def relax(run: Run, c: Coupling, tolerance: float, max_passes: int) -> tuple[np.
     state = np.empty((1, n, init.shape[1]))
     sens = np.empty((1, n, model.nsensordata))
     applied, xf = c.guess, c.guess_xfrc
-    r, passes = np.inf, 0
+    r, r_prev, passes = np.inf, np.inf, 0
     with rollout.Rollout(nthread=0) as pool:
         while passes < max_passes:
             control[0, :, x0:x0 + 6] = xf
@@ -129,9 +131,9 @@ def relax(run: Run, c: Coupling, tolerance: float, max_passes: int) -> tuple[np.
             r = residual(w, applied)
             if passes == 1:
                 run.watch.advance(n)
-            if r <= tolerance:
+            if r <= tolerance or r >= r_prev:  # converged, or not contracting: no use going on
                 break
-            applied, xf = w, xf_next
+            applied, xf, r_prev = w, xf_next, r
     if r > tolerance:
         return None, Relaxation(passes, r, False)
     logs.q[0], logs.qd[0] = init[0, st["QPOS"]], init[0, st["QVEL"]]

@@ -74,16 +74,15 @@ def test_a_soft_arm_needs_more_passes_and_still_converges_to_the_closed_loop():
 
 
 def test_passes_that_do_not_converge_fall_back_to_the_stepped_loop():
-    """The fallback is the stepped loop; its feedforward's planned soil is sampled for a hold of 1 (the
-    relaxation's, every 5 steps), not of ``soil_every_steps`` (every 10), so it matches a scene stepped from
-    the start to the feedforward's interpolation difference (measured 1.1e-6 rad), not bit for bit."""
+    """The fallback is the stepped loop, with the stepped loop's own controller (its feedforward samples the
+    planned soil for its hold): bit for bit the scene stepped from the start."""
     res = simulate(scene("sim.relaxation_tolerance=1e-12", "sim.relaxation_max_passes=1",
                          "sim.soil_every_steps=10"))
     assert res.fast_path["coupling"].startswith("stepwise (relaxation did not converge)")
     assert res.fast_path["relaxation_passes"] == 1 and res.fast_path["hold"] == "linear"
     stepped = simulate(scene("sim.coupling=stepwise", "sim.soil_every_steps=10"))
-    assert np.abs(res.q - stepped.q).max() < 1e-5
-    assert np.abs(res.tau - stepped.tau).max() < 1e-4 * np.abs(stepped.tau).max()
+    assert np.array_equal(res.q, stepped.q) and np.array_equal(res.tau, stepped.tau)
+    assert np.array_equal(res.controller.base, stepped.controller.base)
 
 
 def test_an_arm_that_sags_off_the_arc_stops_relaxing_and_fails_as_the_stepped_loop_does():

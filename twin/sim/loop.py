@@ -166,18 +166,24 @@ def _coupling(scene: Scene, plan, ctrl: Controller, forcing, n: int) -> Coupling
     return Coupling(forcing.many, R_A, np.asarray(plan.arc.axis_origin, dtype=float), h0, k_D, guess, guess_xfrc)
 
 
-def _step_all(run: Run, ideal: bool, use_rollout: bool, relax_with: tuple | None = None) -> Relaxation | None:
+def _step_all(run: Run, ideal: bool, use_rollout: bool, relax_with: tuple | None = None
+              ) -> tuple[Relaxation | None, Controller | None]:
     """Choose the stepper (module docstring) and run every step; q̈ of the rollout paths is effective.
-    ``relax_with`` = (Coupling, tolerance, max passes): try the relaxation first; returns how it went."""
-    relaxed = None
+    ``relax_with`` = (Coupling, tolerance, max passes, the stepped loop's controller as a thunk): try the
+    relaxation first. Returns how it went and, where it fell back, the controller the steps then ran with
+    (the stepped loop's own: its feedforward samples the planned soil for its hold)."""
+    relaxed, stepped = None, None
     if relax_with is not None and use_rollout and not ideal:
+        coupling, tol, passes, restep = relax_with
         q0, qd0 = run.d.qpos.copy(), run.d.qvel.copy()
-        qd_end, relaxed = relax(run, *relax_with)
+        qd_end, relaxed = relax(run, coupling, tol, passes)
         if qd_end is not None:
             _effective_qacc(run, qd_end)
-            return relaxed
+            return relaxed, None
         mujoco.mj_resetData(run.model, run.d)  # not converged: step it (twin.sim.relaxation)
         run.d.qpos[:], run.d.qvel[:] = q0, qd0
+        stepped = restep()
+        run.base = stepped.base
     if run.open_xfrc is not None and use_rollout and not ideal:
         qd_end = open_loop_rollout(run)
     elif run.pose is not None and run.every >= ROLLOUT_MIN_HOLD and use_rollout and not ideal:
@@ -189,9 +195,9 @@ def _step_all(run: Run, ideal: bool, use_rollout: bool, relax_with: tuple | None
     else:
         python_steps(run)
         _effective_qacc(run, run.d.qvel.copy())
-        return relaxed
+        return relaxed, stepped
     _effective_qacc(run, qd_end)
-    return relaxed
+    return relaxed, stepped
 
 
 def _effective_qacc(run: Run, qd_end: np.ndarray) -> None:
@@ -288,15 +294,17 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
               Watch(d, bar), plan.q if ideal else None, plan.qd if ideal else None)
     relax_with = None
     if forcing.closed and scene.sim.coupling == "relaxation":
+        stepwise = scene.replace(sim={"coupling": "stepwise"})
         relax_with = (_coupling(scene, plan, ctrl, forcing, n), float(scene.sim.relaxation_tolerance),
-                      int(scene.sim.relaxation_max_passes))
+                      int(scene.sim.relaxation_max_passes), lambda: Controller.for_plan(stepwise, plan, _pin, model))
     t_loop = time.perf_counter()
     try:
-        relaxed = _step_all(run, ideal, use_rollout, relax_with)
+        relaxed, stepped = _step_all(run, ideal, use_rollout, relax_with)
     finally:
         if bar is not None:
             bar.close()
     loop_wall = time.perf_counter() - t_loop
+    ctrl = stepped or ctrl
     coupled = relaxed is not None and relaxed.converged
     rolled = use_rollout and not ideal and (coupled or not forcing.closed or every >= ROLLOUT_MIN_HOLD)
     ft, tau_cmd, tau, fast, force = _finish(scene, plan, model, ctrl, logs, forcing, hold, every, rolled, relaxed)

@@ -138,14 +138,14 @@ def reference_setting(quick: bool) -> Setting:
     return Setting("reference", "reference", {
         "model": {"quadrature_nodes": 16 if quick else 32, "failure_angle": "minimize"},
         "sim": {"timestep_s": 0.001 if quick else 0.00025, "soil_mode": "closed_loop", "soil_every_steps": 1,
-                "integrator": "implicitfast"}})
+                "coupling": "stepwise", "integrator": "implicitfast"}})
 
 
 def baseline(scene: Scene) -> Scene:
     """What every single-knob setting varies from: the scene with the converged soil options' opposites —
     closed loop every step, implicitfast, 2 ms, order 8, default failure angle, all components."""
     return scene.replace(sim={"timestep_s": 0.002, "integrator": "implicitfast", "soil_mode": "closed_loop",
-                              "soil_every_steps": 1},
+                              "soil_every_steps": 1, "coupling": "stepwise"},
                          model={"quadrature_nodes": 8, "failure_angle": "default", "components": list(COMPONENTS)})
 
 
@@ -161,7 +161,8 @@ def settings(quick: bool) -> list[Setting]:
     out += [S(f"integrator {i}", "integrator", {"sim": {"integrator": i}}) for i in ("euler", "rk4")]
     every = (10,) if quick else (5, 20, 100)
     out += [S(f"soil every {k} steps", "soil update", {"sim": {"soil_every_steps": k}}) for k in every]
-    out += [S("soil table (θ, h0), interpolated", "soil update", {"sim": {"soil_mode": "table"}}),
+    out += [S("coupled by relaxation", "coupling", {"sim": {"coupling": "relaxation"}}),
+            S("soil table (θ, h0), interpolated", "soil update", {"sim": {"soil_mode": "table"}}),
             S("soil open loop from the plan", "soil update", {"sim": {"soil_mode": "open_loop"}})]
     drop = () if quick else COMPONENTS
     for name in drop:
@@ -197,6 +198,9 @@ def settings(quick: bool) -> list[Setting]:
                    ("minimised, table, 4 ms, without F3, F4", {
                        "model": {**mini, "components": ["F1", "F2", "F5", "F6", "F7"]},
                        "sim": {"soil_mode": "table", "timestep_s": 0.004}})]
+    relax = {"soil_mode": "table", "coupling": "relaxation"}
+    combos += [(f"minimised, table, relaxation, {dt * 1e3:g} ms", {"model": mini, "sim": {**relax, "timestep_s": dt}})
+               for dt in ((0.002, 0.004) if quick else (0.0005, 0.001, 0.002, 0.004))]
     out += [S(label, "combined", ch) for label, ch in combos]
     return out
 
@@ -466,7 +470,7 @@ def scene_reference(quick: bool) -> Setting:
     return Setting("reference", "reference", {
         "model": {"quadrature_nodes": 16 if quick else 32, "failure_angle": "minimize"},
         "sim": {"timestep_s": 0.0005 if quick else 0.00025, "soil_mode": "closed_loop", "soil_every_steps": 1,
-                "integrator": "implicitfast"}})
+                "coupling": "stepwise", "integrator": "implicitfast"}})
 
 
 def scene_candidates(quick: bool) -> list[Setting]:
@@ -480,20 +484,26 @@ def scene_candidates(quick: bool) -> list[Setting]:
         for k in every:
             out.append(Setting(f"table, every {k}, {dt * 1e3:g} ms", "candidate", {
                 "model": {"failure_angle": "minimize", "quadrature_nodes": 8},
-                "sim": {"soil_mode": "table", "soil_every_steps": k, "timestep_s": dt, "integrator": "implicitfast"}}))
+                "sim": {"soil_mode": "table", "soil_every_steps": k, "timestep_s": dt, "integrator": "implicitfast",
+                        "coupling": "stepwise"}}))
+    for dt in (0.001, 0.002, 0.004):
+        out.append(Setting(f"table, relaxation, {dt * 1e3:g} ms", "candidate", {
+            "model": {"failure_angle": "minimize", "quadrature_nodes": 8},
+            "sim": {"soil_mode": "table", "coupling": "relaxation", "timestep_s": dt, "integrator": "implicitfast"}}))
     if not quick:
         for dt in (0.0005, 0.001):
             for k in (20, 50):
                 out.append(Setting(f"closed loop, every {k}, {dt * 1e3:g} ms", "candidate", {
                     "model": {"failure_angle": "minimize", "quadrature_nodes": 8},
                     "sim": {"soil_mode": "closed_loop", "soil_every_steps": k, "timestep_s": dt,
-                            "integrator": "implicitfast"}}))
+                            "integrator": "implicitfast", "coupling": "stepwise"}}))
     return out
 
 
 def as_given(scene: Scene) -> Setting:
     """The scene's own fidelity keys as a setting (what `twin run` would use)."""
-    keys = {"sim": {k: getattr(scene.sim, k) for k in ("timestep_s", "integrator", "soil_mode", "soil_every_steps")},
+    keys = {"sim": {k: getattr(scene.sim, k) for k in ("timestep_s", "integrator", "soil_mode", "soil_every_steps",
+                                                        "coupling")},
             "model": {k: getattr(scene.model, k) for k in ("failure_angle", "quadrature_nodes")}}
     return Setting("the scene as given", "scene", keys)
 
@@ -590,14 +600,15 @@ def defaults_setting() -> Setting:
 
 def soils_section(omega_deg_s: float = 10.0, progress: bool = True,
                   overrides: tuple[str, ...] | list[str] = ()) -> tuple[list[str], dict]:
-    """The scene defaults (and paper-earth's faster setting) against each soil's converged reference."""
-    ref_s = scene_reference(quick=True)
-    paper = as_given(load_scene(scenes_dir() / "paper-earth.toml"))
-    paper = Setting("paper-earth's setting", "paper", paper.changes)
+    """The scene defaults (and the defaults before them) against each soil's converged reference."""
+    ref_s = scene_reference(quick=False)
+    before = Setting("the defaults before (0.5 ms, stepped every 20 steps)", "before", {
+        "sim": {"timestep_s": 0.0005, "coupling": "stepwise", "soil_every_steps": 20, "soil_mode": "table"}})
     lines = ["## The scene defaults on several soils", "",
-             (f"Each soil at ω = {omega_deg_s:g} °/s (the fastest of Table 1, where holding the wrench costs most), "
-             f"against its own reference ({_describe(ref_s)}; the sweep below shows 0.5 ms and order 16 within "
-             "0.01 % of 0.25 ms and order 32). Cost: wall s per simulated s of the run (loop and soil set-up). "
+             (f"Each soil at ω = {omega_deg_s:g} °/s (the fastest of Table 1), against its own converged reference "
+             f"({_describe(ref_s)}). Cost: wall s per simulated s of the run (loop and soil set-up), median of 3. "
+             "Joint torques are the torque the integrated step applied and the F/T the Newton–Euler reading of the "
+             "integrated motion in every row (twin.sim.loop.effective_torque, twin.robot.sensor.ft_newton_euler). "
              "Verdict: twin.sim.verdict on the setting's run; its fast-path check is stricter than the "
              "peak errors: the largest instantaneous |F_applied − F_model(actual pose)| over the run against 1 % "
              "of the peak force."), "",
@@ -612,7 +623,7 @@ def soils_section(omega_deg_s: float = 10.0, progress: bool = True,
         if progress:
             print(f"soils: {label}: reference", file=sys.stderr, flush=True)
         ref = run_trace(ref_s.apply(scene))
-        for s in (defaults_setting(), paper):
+        for s in (defaults_setting(), before):
             lines.append(_soil_row(label, s, scene, ref, out))
             if progress:
                 print(lines[-1], file=sys.stderr, flush=True)
@@ -625,7 +636,7 @@ def _soil_row(label: str, s: Setting, scene: Scene, ref: Trace, out: dict) -> st
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SceneWarning)
-            tr = run_trace(s.apply(scene), 1, judge=True)
+            tr = run_trace(s.apply(scene), 3, judge=True)
     except (RunError, SceneError) as e:
         out[(label, s.label)] = (None, "failed")
         return f"| {label} | {s.label} | — | — | — | — | failed: {str(e).splitlines()[0][:120]} |"

@@ -124,6 +124,8 @@ class LoopResult:
     stability: dict = field(default_factory=dict)  # twin.sim.stability.assess of the scene's integrator
     tau_actuator: np.ndarray | None = None  # (N, 6) data.actuator_force: the clipped law at (q_k, q̇_k); ``tau``
     #                                         is the torque the integrated step applied (effective_torque)
+    sensordata: np.ndarray | None = None    # (N, nsensordata) MuJoCo's sensor rows (its force/torque sensors
+    #                                         read the explicit acceleration: twin.robot.sensor.ft_newton_euler)
 
 
 class Prepared(NamedTuple):
@@ -310,4 +312,5 @@ def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = F
     ft, tau_cmd, tau, fast, force = _finish(scene, plan, model, ctrl, logs, forcing, hold, every, rolled, relaxed)
     return LoopResult(scene, plan, model, ctrl, np.arange(n) * float(model.opt.timestep), logs.q, logs.qd,
                       logs.qacc, tau_cmd, tau, ft, SoilLog(logs.soil), logs.evaluated, logs.xfrc, loop_wall,
-                      timings={"prepare_s": t_prep}, fast_path=fast, stability=stab, tau_actuator=force)
+                      timings={"prepare_s": t_prep}, fast_path=fast, stability=stab, tau_actuator=force,
+                      sensordata=logs.sens)

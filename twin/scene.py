@@ -109,7 +109,7 @@ class Sim:
     """Physics fidelity of `twin run`. Defaults: the setting within 1 % of the converged reference on
     both paper scenes (docs/speed-accuracy.md); the paper scenes set their own fastest."""
 
-    timestep_s: float = _f(0.002, Rule(1e-5, 0.05))
+    timestep_s: float = _f(0.004, Rule(1e-5, 0.05))
     integrator: str = _f("implicitfast", choices=("euler", "implicitfast", "implicit", "rk4"))
     soil_every_steps: int = _f(20, Rule(1, 10000))
     soil_mode: str = _f("table", choices=("closed_loop", "table", "open_loop"))

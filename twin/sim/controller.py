@@ -45,7 +45,7 @@ import pinocchio as pin
 
 from twin import robot
 from twin.scene import Scene
-from twin.sim.wrench import axis_to_com
+from twin.sim.wrench import arc_table, axis_to_com
 from twin.soil import SoilParams, evaluate
 
 #: The soil model and its Jacobian map are evaluated at least this often along the plan (s of plan
@@ -98,19 +98,27 @@ def planned_soil(scene: Scene, plan, pin_model: pin.Model, stride: int) -> Plann
     at = np.arange(0, n, stride)
     if at[-1] != n - 1:
         at = np.append(at, n - 1)
-    sf = evaluate(SoilParams.from_scene(scene), plan.theta[at], np.full(at.size, h0))
-    fx, fz, m = sf.F[:, 0], sf.F[:, 1], sf.M
+    params = SoilParams.from_scene(scene)
+    if scene.sim.soil_mode == "table":  # the loop's own table (twin.sim.wrench.arc_table), read at the plan
+        w = arc_table(params, plan).lookup_many(plan.theta[at], np.full(at.size, h0))
+        fx, fz, m = w[:, 0], w[:, 1], w[:, 2]
+    else:
+        sf = evaluate(params, plan.theta[at], np.full(at.size, h0))
+        fx, fz, m = sf.F[:, 0], sf.F[:, 1], sf.M
     if not (np.isfinite(fx).all() and np.isfinite(fz).all() and np.isfinite(m).all()):
         raise ValueError("planned_soil: the soil model is not finite along the plan")
     data = pin_model.createData()
     f_axis, f_com = pin_model.getFrameId(robot.SCOOP_AXIS), pin_model.getFrameId(robot.SCOOP_COM)
+    # both frames ride on the scoop's joint: the axis site is a fixed placement in the COM frame
+    com_M_axis = pin_model.frames[f_com].placement.inverse() * pin_model.frames[f_axis].placement
     p_axis, p_com = np.empty((at.size, 3)), np.empty((at.size, 3))
     jac = np.empty((at.size, 6, pin_model.nv))
+    frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     for i, k in enumerate(at):
-        pin.computeJointJacobians(pin_model, data, plan.q[k])
-        pin.updateFramePlacements(pin_model, data)
-        p_axis[i], p_com[i] = data.oMf[f_axis].translation, data.oMf[f_com].translation
-        jac[i] = pin.getFrameJacobian(pin_model, data, f_com, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        jac[i] = pin.computeFrameJacobian(pin_model, data, plan.q[k], f_com, frame)  # also places oMf[f_com]
+        oMc = data.oMf[f_com]
+        p_com[i] = oMc.translation
+        p_axis[i] = oMc.act(com_M_axis.translation)
     xfrc = axis_to_com(np.asarray(plan.arc.R_A, dtype=float), fx, fz, m, p_axis, p_com)
     tau = -np.einsum("kij,ki->kj", jac, xfrc)
     soil = np.column_stack([plan.theta[at], np.full(at.size, h0), fx, fz, m])

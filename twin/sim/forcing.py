@@ -82,14 +82,15 @@ class Table:
     mode, closed = "table", True
 
     def __init__(self, params: SoilParams, plan, model: mujoco.MjModel) -> None:
-        hi = max(float(plan.arc.theta3), math.pi) + math.radians(1.0)
-        self.table = W.SoilTable(params, -math.radians(1.0), hi, float(plan.arc.h0))
+        self.table = W.arc_table(params, plan)  # shared with the controller's planned soil (twin.sim.controller)
         self.point = self.table.lookup
         self.many = self.table.lookup_many
+        self._start = (self.table.extended_columns, self.table.fallback)
 
     def stats(self) -> dict[str, int]:
-        return {"table_extended_columns": self.table.extended_columns,
-                "table_fallback_lookups": self.table.fallback}
+        """This run's counts (the table may have served runs before it)."""
+        return {"table_extended_columns": self.table.extended_columns - self._start[0],
+                "table_fallback_lookups": self.table.fallback - self._start[1]}
 
 
 class Planned:

@@ -195,6 +195,26 @@ class SoilTable:
         return out
 
 
+#: Tables kept per process (each a few columns of ~12 ms): the controller's planned soil and the loop's
+#: lookups of one run read the same table, and a sweep's repeated scenes reuse theirs.
+TABLE_CACHE_SIZE = 8
+_TABLES: dict[tuple, SoilTable] = {}
+
+
+def arc_table(params: SoilParams, plan) -> SoilTable:
+    """The (θ, h0) table of a plan's arc: θ ∈ [−1°, max(θ_end, 180°) + 1°], columns around ``plan.arc.h0``;
+    one object per (soil, θ range, h0) in this process (the oldest dropped beyond TABLE_CACHE_SIZE)."""
+    lo, hi = -math.radians(1.0), max(float(plan.arc.theta3), math.pi) + math.radians(1.0)
+    key = (params, lo, hi, float(plan.arc.h0))
+    table = _TABLES.get(key)
+    if table is None:
+        table = SoilTable(params, lo, hi, float(plan.arc.h0))
+        _TABLES[key] = table
+        while len(_TABLES) > TABLE_CACHE_SIZE:
+            _TABLES.pop(next(iter(_TABLES)))
+    return table
+
+
 def soil_many(params: SoilParams, theta: np.ndarray, h0: np.ndarray) -> np.ndarray:
     """(N, 3) Fx, Fz, M of the full soil model at N points (one vectorised evaluation)."""
     sf = evaluate(params, np.asarray(theta, dtype=float), np.asarray(h0, dtype=float))

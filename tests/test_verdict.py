@@ -137,3 +137,14 @@ def test_plots_name_scene_and_overrides_and_show_limits(paper):
         assert hi - lo < 2 * span + 0.3 * paper.controller.limit[j] or hi - lo < 1.5 * span
     assert title in ft_figure(paper, stage_per_step(paper), title)._suptitle.get_text()
     plt.close("all")
+
+
+def test_actual_axis_from_the_pose_sensors_is_forward_kinematics(paper):
+    """The verdict reads the actual pose from the run's pose sensors and the planned axis from the controller's
+    Pinocchio samples (a cubic spline): against MuJoCo forward kinematics of the logged and planned joints."""
+    from twin.sim.verdict import _actual_axis_fk, actual_axis, sample_steps
+
+    ks = sample_steps(len(paper.t), 400)
+    (e, th, hh), (e_fk, th_fk, hh_fk) = actual_axis(paper, ks), _actual_axis_fk(paper, ks)
+    assert np.allclose(th, th_fk, rtol=0, atol=1e-12) and np.allclose(hh, hh_fk, rtol=0, atol=1e-12)
+    assert np.abs(e - e_fk).max() < 1e-7 and e_fk.max() > 1e-6  # the fixture does leave the plan, a little

@@ -17,7 +17,8 @@ Degraded when
 * a scene value lies outside the seed's Table 1 range (the scene's warnings);
 * the integrator is unstable at the step (only if the run was not refused, twin.sim.stability).
 
-Cost: ≤ 400 forward-kinematics calls and one vectorised soil evaluation (~20–60 ms).
+Cost: one vectorised soil evaluation at ≤ 400 steps and array work on the run's pose sensors (~10 ms; by
+forward kinematics where a result has no sensor rows, ~20–60 ms).
 """
 
 from __future__ import annotations
@@ -75,7 +76,27 @@ def sample_steps(n: int, samples: int) -> np.ndarray:
 
 
 def actual_axis(res, ks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """At steps ks: |axis position − planned| (m), and θ, h0 of the actual pose (twin.sim.wrench)."""
+    """At steps ks: |axis position − planned| (m), and θ, h0 of the actual pose (twin.sim.wrench). From the
+    run's pose sensors and the controller's planned axis positions (Pinocchio)
+    (a cubic spline through its samples) where the run has them, else by forward kinematics of the logged and planned joints."""
+    sens, ps = getattr(res, "sensordata", None), getattr(res.controller, "soil", None)
+    if sens is not None and ps is not None and ps.p_axis is not None:
+        from twin.sim.wrench import axis_pose
+
+        plan = res.plan
+        pose = robot.pose_from_sensordata(res.model, sens[ks])
+        R_A = np.asarray(plan.arc.R_A, dtype=float)
+        th, hh = axis_pose(R_A, np.asarray(plan.arc.axis_origin, dtype=float), float(plan.arc.h0),
+                           pose["scoop_axis_pos"], pose["scoop_axis_xaxis"], pose["scoop_axis_zaxis"])
+        from scipy.interpolate import CubicSpline
+
+        p_plan = CubicSpline(ps.index, ps.p_axis, axis=0)(ks)  # the plan samples are ≤ 10 ms apart
+        return np.linalg.norm(pose["scoop_axis_pos"] - p_plan, axis=1), th, hh
+    return _actual_axis_fk(res, ks)
+
+
+def _actual_axis_fk(res, ks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`actual_axis` by forward kinematics (MuJoCo) of the logged and planned joints."""
     m, plan = res.model, res.plan
     d = mujoco.MjData(m)
     sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, robot.SCOOP_AXIS)

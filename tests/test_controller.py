@@ -9,6 +9,7 @@ within 2 mm without saturating, where the feedforward without the soil sags ~20 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import mujoco
 import numpy as np
@@ -40,9 +41,20 @@ def _fext(pm, pd, q, xfrc_row, p_com):
 
 
 def _planned_xfrc(scene, plan, m, k):
-    """The soil model at the planned θ_k and h0, at the axis, moved to the scoop COM (MuJoCo kinematics)."""
-    sf = evaluate(SoilParams.from_scene(scene), plan.theta[[k]], np.array([plan.arc.h0]))
-    (fx, fz), moment = sf.F[0], sf.M[0]
+    """The soil model at the planned θ_k and h0, at the axis, moved to the scoop COM (MuJoCo kinematics). In
+    table mode the controller reads the loop's table, whose column at h0 is the full model on a 0.25° θ grid
+    from −1° to max(θ_end, 180°) + 1°, linear between nodes: rebuilt here from two full-model evaluations."""
+    params, th, h0 = SoilParams.from_scene(scene), float(plan.theta[k]), float(plan.arc.h0)
+    if scene.sim.soil_mode == "table":
+        lo, hi = -math.radians(1.0), max(float(plan.arc.theta3), math.pi) + math.radians(1.0)
+        grid = np.linspace(lo, hi, math.ceil((hi - lo) / math.radians(0.25)) + 1)
+        i = min(int((th - lo) / (grid[1] - grid[0])), grid.size - 2)
+        u = (th - grid[i]) / (grid[i + 1] - grid[i])
+        sf = evaluate(params, grid[i:i + 2], np.full(2, h0))
+        (fx, fz), moment = (1 - u) * sf.F[0] + u * sf.F[1], (1 - u) * sf.M[0] + u * sf.M[1]
+    else:
+        sf = evaluate(params, np.array([th]), np.array([h0]))
+        (fx, fz), moment = sf.F[0], sf.M[0]
     d = mujoco.MjData(m)
     d.qpos[:] = plan.q[k]
     mujoco.mj_kinematics(m, d)

@@ -369,8 +369,10 @@ def bench_command(out_dir: Path, quick: bool = False, repeats: int | None = None
     if not quick and set(sections) != set(SECTIONS) and "## paper-earth" in old:
         kept = old[old.index("## paper-earth"):].split("\nWhole command:")[0].rstrip()
         lines += ["## The per-knob sweep (carried over)", "",
-                  ("Not regenerated with this file: measured by the previous full `twin bench` on the code before "
-                  "the held wrench became continuous and the table grew on demand; `twin bench` regenerates it."), "",
+                  ("Not regenerated with this file: measured by an earlier full `twin bench`, on code before the "
+                  "relaxation coupling, the torques and F/T of the integrated motion, the C¹ hold and the growing "
+                  "table (so its timestep rows carry the MuJoCo-sensor artefact of docs/speed-accuracy.md's step "
+                  "table, and its errors are not today's); `twin bench` regenerates it."), "",
                   ("\n" + kept).replace("\n## ", "\n### ").lstrip("\n"), ""]
     out_dir.mkdir(parents=True, exist_ok=True)
     png = out_dir / ("speed-accuracy-quick.png" if quick else "speed-accuracy.png")

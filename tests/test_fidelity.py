@@ -72,6 +72,7 @@ def test_heavy_soil_run_extends_the_table_and_the_applied_force_is_the_models():
     sc = load_scene("scenes/paper-earth.toml", [*HEAVY, "dig.axis_height_m=0.04", "scoop.width_m=0.08",
                                                 "dig.omega_deg_s=10", "sim.timestep_s=0.002", "sim.soil_mode=table",
                                                 "sim.soil_every_steps=5"])
+    W.clear_table_cache()  # a table an earlier run of this soil grew would not need to grow again
     res = simulate(sc, hold="zero")  # so that the logged wrench at an evaluated step is the table's value
     assert np.abs(res.soil.h0_m - sc.dig.axis_height_m).max() > 0.006
     assert res.fast_path["table_extended_columns"] > 0
@@ -214,3 +215,34 @@ def test_ft_rows_read_the_sensor_addresses_with_read_fts_sign():
     d.qpos[:] = plan.q[len(plan.q) // 2]
     mujoco.mj_forward(model, d)
     assert np.array_equal(ft_rows(model, d.sensordata[None, :])[0], read_ft(model, d))
+
+
+def test_kink_cells_flag_the_cell_holding_a_slope_jump():
+    """A column with a slope jump inside one cell: that cell (and no smooth one) is flagged; the bound
+    (|Δ²_i| + |Δ²_{i+1}|)/4 is at least the interpolation error there."""
+    th = np.linspace(0.0, 1.0, 101)
+    kink = 0.4537
+    col = np.column_stack([np.abs(th - kink), 1.0 + 0.1 * th ** 2, 0.0 * th])
+    cells = W.SoilTable.kink_cells(col, tol=1e-3)
+    i = int(kink / 0.01)
+    assert cells[i] and cells.sum() <= 3  # the kink's cell (neighbours only where the bound reaches them)
+    x = np.linspace(th[i], th[i + 1], 201)
+    err = np.abs(np.interp(x, th, col[:, 0]) - np.abs(x - kink)).max()
+    d2 = col[:-2, 0] - 2 * col[1:-1, 0] + col[2:, 0]
+    assert err <= (abs(d2[i - 1]) + abs(d2[i])) / 4 + 1e-15
+
+
+def test_the_table_keeps_to_a_tenth_of_a_percent_across_the_emergence_kink():
+    """A soil whose emergence bends the force sharply within one 0.25° cell (seen degraded at 1.7 % before the
+    kink cells): along the whole arc at its h0 the table is within 0.15 % of the peak from the full model."""
+    p = params("soil.cohesion_pa=787.93", "soil.friction_angle_deg=35.788", "soil.density_kg_m3=1077.0",
+               "soil.tool_friction_angle_deg=44.053", "soil.adhesion_pa=187.82", "soil.surcharge_kg_m2=98.68",
+               "dig.axis_height_m=0.066607")
+    tab = W.SoilTable(p, -math.radians(1.0), math.pi + math.radians(1.0), 0.066607)
+    th = np.linspace(0.0, math.pi, 20001)
+    h = np.full(th.size, 0.066607 + 0.0001)  # between columns: both directions interpolated
+    got = tab.lookup_many(th, h)
+    full = W.soil_many(p, th, h)
+    peak = np.hypot(full[:, 0], full[:, 1]).max()
+    assert np.hypot(*(got[:, :2] - full[:, :2]).T).max() < 1.5e-3 * peak
+    assert tab.kink_lookups > 0

@@ -602,8 +602,10 @@ def defaults_setting() -> Setting:
 
 def soils_section(omega_deg_s: float = 10.0, progress: bool = True,
                   overrides: tuple[str, ...] | list[str] = ()) -> tuple[list[str], dict]:
-    """The scene defaults (and the defaults before them) against each soil's converged reference."""
-    ref_s = scene_reference(quick=False)
+    """The scene defaults (and the defaults before them) against each soil's converged reference: the stepped
+    closed loop with the full model (order 16) at every step, 1 ms (scripts/bench_step.py: the integrated torques
+    and F/T at 1 ms are within 2e-5 of 0.25 ms)."""
+    ref_s = reference_setting(quick=True)
     before = Setting("the defaults before (0.5 ms, stepped every 20 steps)", "before", {
         "sim": {"timestep_s": 0.0005, "coupling": "stepwise", "soil_every_steps": 20, "soil_mode": "table"}})
     lines = ["## The scene defaults on several soils", "",

@@ -85,12 +85,13 @@ class Table:
         self.table = W.arc_table(params, plan)  # shared with the controller's planned soil (twin.sim.controller)
         self.point = self.table.lookup
         self.many = self.table.lookup_many
-        self._start = (self.table.extended_columns, self.table.fallback)
+        self._start = (self.table.extended_columns, self.table.fallback, self.table.kink_lookups)
 
     def stats(self) -> dict[str, int]:
         """This run's counts (the table may have served runs before it)."""
         return {"table_extended_columns": self.table.extended_columns - self._start[0],
-                "table_fallback_lookups": self.table.fallback - self._start[1]}
+                "table_fallback_lookups": self.table.fallback - self._start[1],
+                "table_kink_lookups": self.table.kink_lookups - self._start[2]}
 
 
 class Planned:

@@ -156,7 +156,9 @@ def judge(res, scene: Scene | None = None, *, scene_warnings: list[str] | None =
     if spot > FIDELITY_TOLERANCE:
         reasons.append(f"fast path outside its validity: the applied soil force differs from the full model at "
                        f"the actual pose by {spot * 100:.3g} % of the peak (tolerance {FIDELITY_TOLERANCE * 100:g} %; "
-                       f"soil_mode {scene.sim.soil_mode}, every {scene.sim.soil_every_steps} steps)")
+                       f"soil_mode {scene.sim.soil_mode}, " + (
+                           "coupled by relaxation)" if (getattr(res, "fast_path", None) or {}).get("coupling") == "relaxation"
+                           else f"every {scene.sim.soil_every_steps} steps)"))
     stab = getattr(res, "stability", None) or {}
     if stab and not stab.get("stable", True):
         reasons.append(f"integrator {stab['integrator']} unstable at this step "

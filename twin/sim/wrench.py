@@ -46,6 +46,11 @@ def axis_pose(R_A: np.ndarray, axis_origin: np.ndarray, h0: float, p_site: np.nd
     return th, h0 + (p_site - axis_origin) @ a2
 
 
+#: A cell whose linear interpolation in θ may miss the model by more than this fraction of its column's peak
+#: (the model's kinks: the wedge's emergence, a switch of the minimising failure angle) is answered by the full
+#: model (:meth:`SoilTable.kink_cells`).
+KINK_TOLERANCE = 1e-3
+
 #: Columns added to the table's h0 range at a time when the arm leaves it (each costs one
 #: vectorised evaluation of the full model over the θ grid, ~12 ms per column).
 EXTEND_COLUMNS = 8
@@ -61,8 +66,10 @@ class SoilTable:
     samples). The table never clamps: a lookup above or below the h0 range *extends* the grid by
     :data:`EXTEND_COLUMNS` columns (counted in ``extended_columns``), and a lookup the grid cannot
     cover (θ outside [θ_lo, θ_hi], or h0 below the lowest positive column) is answered by the full
-    model itself (counted in ``fallback``). So every value the run uses is a bilinear interpolation
-    of the full model on a 0.25° × 0.5 mm cell, or the full model.
+    model itself (counted in ``fallback``). A cell across a kink of the model in θ (:meth:`kink_cells`)
+    is answered by the full model too (counted in ``kink_lookups``). So every value the run uses is a bilinear
+    interpolation of the full model on a 0.25° × 0.5 mm cell where that is within ~0.1 % of the column's peak
+    in θ, or the full model.
     """
 
     def __init__(self, params: SoilParams, theta_lo: float, theta_hi: float, h0: float,
@@ -78,6 +85,8 @@ class SoilTable:
         # per column (h), one (Fx, Fz, M) tuple per θ node (cheap scalar reads); None until needed
         self._cols: list[list[tuple[float, float, float]] | None] = [None] * (half - j_lo + 1)
         self._arrays: dict[int, np.ndarray] = {}  # grid index j → (n_t, 3) the same column as an array
+        self._kinks: dict[int, np.ndarray] = {}   # grid index j → (n_t − 1,) bool: cells answered by the model
+        self.kink_lookups = 0
         self.extended_columns = 0
         self.fallback = 0
         self.t0 = float(self.th[0])
@@ -105,7 +114,26 @@ class SoilTable:
             col = list(zip(F[:, 0].tolist(), F[:, 1].tolist(), np.asarray(M).tolist()))
             self._cols[k] = col
             self._arrays[j] = np.column_stack([F[:, 0], F[:, 1], np.asarray(M, dtype=float)])
+            self._kinks[j] = self.kink_cells(self._arrays[j])
         return col
+
+    @staticmethod
+    def kink_cells(col: np.ndarray, tol: float = KINK_TOLERANCE) -> np.ndarray:
+        """(n_t − 1,) cells of one column (n_t, 3: Fx, Fz, M on the θ nodes) where linear interpolation may
+        miss the model by more than ``tol`` of the column's peak |F| (|M| for M). A kink of slope jump Δs at
+        fraction a of a cell of width h leaves the second differences Δ²_i = Δs·h·(1 − a) and Δ²_{i+1} = Δs·h·a
+        at its nodes, and the interpolation error Δs·h·a(1 − a) ≤ (|Δ²_i| + |Δ²_{i+1}|)/4; for a smooth
+        column the same bound is twice the error (|Δ²|/8). So a cell is flagged where that bound exceeds tol."""
+        d2 = np.zeros_like(col)
+        d2[1:-1] = col[:-2] - 2.0 * col[1:-1] + col[2:]
+        node = np.zeros(col.shape[0])
+        peak_F = float(np.hypot(col[:, 0], col[:, 1]).max())
+        if peak_F > 1e-12:
+            node = np.hypot(d2[:, 0], d2[:, 1]) / peak_F
+        peak_M = float(np.abs(col[:, 2]).max())
+        if peak_M > 1e-12:
+            node = np.maximum(node, np.abs(d2[:, 2]) / peak_M)
+        return (node[:-1] + node[1:]) / 4.0 > tol
 
     @property
     def h(self) -> np.ndarray:
@@ -153,6 +181,9 @@ class SoilTable:
         u, v = x - i, jf - j
         c0 = self._cols[j - self.j_lo] or self._column(j)
         c1 = self._cols[j + 1 - self.j_lo] or self._column(j + 1)
+        if self._kinks[j][i] or self._kinks[j + 1][i]:
+            self.kink_lookups += 1
+            return soil_point(self.params, theta, h0)
         a, c, b, d = c0[i], c0[i + 1], c1[i], c1[i + 1]
         w00, w01, w10, w11 = (1 - u) * (1 - v), (1 - u) * v, u * (1 - v), u * v
         return (w00 * a[0] + w01 * b[0] + w10 * c[0] + w11 * d[0],
@@ -181,12 +212,18 @@ class SoilTable:
                 if jj not in self._arrays:
                     self._column(jj)
             grid = np.stack([self._arrays[jj] for jj in range(lo, int(jc.max()) + 2)])  # (cols, n_t, 3)
+            kinks = np.stack([self._kinks[jj] for jj in range(lo, int(jc.max()) + 2)])  # (cols, n_t − 1)
             xc = x[cover]
             i = np.minimum(xc.astype(np.int64), self.nt1 - 1)
             u, v = (xc - i)[:, None], (jf[cover] - jc)[:, None]
             c = jc - lo
             out[cover] = ((1 - u) * (1 - v) * grid[c, i] + (1 - u) * v * grid[c + 1, i]
                           + u * (1 - v) * grid[c, i + 1] + u * v * grid[c + 1, i + 1])
+            kinked = np.flatnonzero(cover)[kinks[c, i] | kinks[c + 1, i]]
+            if kinked.size:
+                self.kink_lookups += int(kinked.size)
+                sf = evaluate(self.params, theta[kinked], h0[kinked])
+                out[kinked] = np.column_stack([sf.F[:, 0], sf.F[:, 1], np.asarray(sf.M, dtype=float)])
         rest = ~cover
         if rest.any():
             self.fallback += int(rest.sum())
@@ -213,6 +250,11 @@ def arc_table(params: SoilParams, plan) -> SoilTable:
         while len(_TABLES) > TABLE_CACHE_SIZE:
             _TABLES.pop(next(iter(_TABLES)))
     return table
+
+
+def clear_table_cache() -> None:
+    """Forget the tables :func:`arc_table` kept (a run then builds its own from scratch)."""
+    _TABLES.clear()
 
 
 def soil_many(params: SoilParams, theta: np.ndarray, h0: np.ndarray) -> np.ndarray:

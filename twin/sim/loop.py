@@ -4,9 +4,12 @@ Per step k (t_k = k·dt): ``mj_step1``; the soil wrench from the scoop's actual 
 ``xfrc_applied[scoop]`` at its COM (:mod:`twin.sim.forcing`, one strategy per ``soil_mode``); the
 controller's row (:mod:`twin.sim.controller`) into ``data.ctrl``; ``mj_step2``. The log row k holds
 q, q̇ at t_k, the applied torque, q̈ and the F/T reading of the same step, so
-``rnea(q, q̇, q̈, fext) = τ`` holds row by row. Which stepper runs the steps
-(:mod:`twin.sim.steppers`): the Python loop; the held closed loop in ``mujoco.rollout`` when the
-wrench is held ≥ ROLLOUT_MIN_HOLD steps; the open loop wholly in one rollout.
+``rnea(q, q̇, q̈, fext) = τ`` holds row by row, with q̈ = (q̇_{k+1} − q̇_k)/dt the integrated acceleration
+and τ the torque the integrated step applied (:func:`effective_torque`); the F/T row is the Newton–Euler
+reading of the same motion (twin.robot.sensor.ft_newton_euler). How the steps run: by default
+(``sim.coupling = "relaxation"``) whole-cycle passes in ``mujoco.rollout`` to the closed loop's fixed point
+(:mod:`twin.sim.relaxation`); else (:mod:`twin.sim.steppers`) the Python loop, the held closed loop in
+``mujoco.rollout`` when the wrench is held ≥ ROLLOUT_MIN_HOLD steps, or the open loop wholly in one rollout.
 
 Before any step, an explicit integrator whose actuator damping cannot be stable at this step is
 refused (:mod:`twin.sim.stability`).

@@ -32,10 +32,14 @@ def test_a_runaway_size_stops_before_it_starts(tmp_path, args, words):
 
 
 def test_the_issue_cases_estimate_what_was_seen():
-    """`sim.timestep_s=1e-5` on the default scene took 9 GB in memory and wrote 1.3 GB (without the guard)."""
+    """`sim.timestep_s=1e-5` on the default scene: 3.84 M steps. Measured per step on the relaxation coupling
+    (`twin run … --set dig.omega_deg_s=10 --set sim.timestep_s=1e-4 --max-output-gb inf`, 204 707 steps):
+    1.02 kB written (209 MB) and a peak RSS of 1.36 GB, 5.4–6.7 kB a step held, so 3.9 GB written and 21–26 GB
+    held here; the estimate may be high (it is a limit), not low. (The stepped loop of the issue took 9 GB and
+    wrote 1.3 GB: soil.csv then had a row every 20 steps, now every step is an evaluated row.)"""
     line = error_line(twin("run", EARTH, "--out", "/tmp/never-made", "--set", "sim.timestep_s=1e-5"))
     written, held = _estimate_gb(line)
-    assert 1.0 < written < 4.0 and 5.0 < held < 12.0, line
+    assert 3.0 < written < 5.5 and 20.0 < held < 35.0, line
 
 
 def test_the_limit_is_the_flag(tmp_path):

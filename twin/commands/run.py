@@ -158,6 +158,9 @@ SOIL_CSV_BYTES_PER_ROW = 260
 RUN_HELD_BYTES_PER_STEP = 2200
 #: soil.csv evaluates the full model again at each evaluated step: 4.1 kB a row held, as in `twin forces`.
 SOIL_HELD_BYTES_PER_ROW = 4200
+#: The relaxation's buffers on top (twin.sim.relaxation): the rollout's control rows (72 values a step), states,
+#: sensor rows (35) and the pass's pose and wrench arrays, ≈ 1.4 kB a step from their shapes.
+RELAXATION_HELD_BYTES_PER_STEP = 1400
 
 
 def check_run_size(scene: Scene, rerun: bool, max_output_gb: float | None) -> None:
@@ -166,10 +169,13 @@ def check_run_size(scene: Scene, rerun: bool, max_output_gb: float | None) -> No
 
     dt = float(scene.sim.timestep_s)
     n = int(estimated_duration_s(scene) / dt) + 1
-    soil_rows = n if scene.sim.soil_mode == "open_loop" else n // scene.sim.soil_every_steps + 1
+    relaxed = scene.sim.soil_mode != "open_loop" and scene.sim.coupling == "relaxation"
+    every_step = scene.sim.soil_mode == "open_loop" or relaxed  # every step is an evaluated row of soil.csv
+    soil_rows = n if every_step else n // scene.sim.soil_every_steps + 1
     per_step = RUN_WRITTEN_BYTES_PER_STEP + (RRD_BYTES_PER_STEP if rerun else 0)
     written = n * per_step + soil_rows * SOIL_CSV_BYTES_PER_ROW
-    held = n * RUN_HELD_BYTES_PER_STEP + soil_rows * SOIL_HELD_BYTES_PER_ROW
+    held = (n * (RUN_HELD_BYTES_PER_STEP + (RELAXATION_HELD_BYTES_PER_STEP if relaxed else 0))
+            + soil_rows * SOIL_HELD_BYTES_PER_ROW)
     check_size("twin run", f"about {n:,} steps of {dt:g} s", written, held, max_output_gb,
                smaller="use a larger sim.timestep_s (--set sim.timestep_s=...)")
 

@@ -222,3 +222,25 @@ def test_gazebo_mapping_carries_the_random_walk_over():
             assert 2 * sb**2 * -math.expm1(-h / tau) == pytest.approx(w**2 * h, rel=0.01)
     xml = sdf_force_torque(s)
     assert xml.count('<noise type="gaussian_quantized">') == 6 and "<update_rate>1000</update_rate>" in xml
+
+
+def test_a_coarse_simulation_step_is_filtered_on_the_sensors_grid():
+    """At the 4 ms default the 200 Hz cutoff is above the simulation's 125 Hz Nyquist frequency: the filter runs
+    after sampling at 1 kHz, so a step in the wrench still reaches the reading with the filter's lag, as from a
+    fine simulation of the same step (within what linear interpolation of the 4 ms samples leaves)."""
+    from twin.sensor.model import filter_after_sampling
+
+    sensor = dataclasses.replace(IDEAL, lowpass_hz=200.0)
+    fine_t = np.arange(40_001) * 1e-4
+    coarse_t = np.arange(1_001) * 4e-3
+    ramp = lambda t: np.clip((t - 2.0) / 0.02, 0.0, 1.0)  # a 20 ms ramp from 0 to 1 N at t = 2 s
+    fine = np.zeros((fine_t.size, 6))
+    fine[:, 0] = ramp(fine_t)
+    coarse = np.zeros((coarse_t.size, 6))
+    coarse[:, 0] = ramp(coarse_t)
+    assert filter_after_sampling(coarse_t, sensor) and not filter_after_sampling(fine_t, sensor)
+    a, b = measure(fine_t, fine, sensor), measure(coarse_t, coarse, sensor)
+    assert np.array_equal(a.t_s, b.t_s)
+    lagged = b.measured[:, 0] < b.true[:, 0] - 1e-3  # the reading trails the true wrench on the ramp
+    assert lagged.sum() >= 15
+    assert np.abs(a.measured[:, 0] - b.measured[:, 0]).max() < 0.02

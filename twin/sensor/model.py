@@ -113,6 +113,17 @@ def lowpass(t_s: np.ndarray, x: np.ndarray, cutoff_hz: float) -> np.ndarray:
     return y
 
 
+def filter_after_sampling(t_s: np.ndarray, sensor: Sensor) -> bool:
+    """Whether the anti-alias filter runs on the sensor's grid (after linear interpolation to ``rate_hz``)
+    rather than on the simulation's: where the cutoff is at or above the simulation's Nyquist frequency but
+    below the sensor's (the 4 ms default: 125 Hz < 200 Hz < 500 Hz), so that the reading still has the
+    filter's lag and shape. The interpolated input holds nothing above the simulation's Nyquist frequency."""
+    if sensor.lowpass_hz == 0.0 or len(t_s) < 2:
+        return False
+    fs_in = 1.0 / float(np.median(np.diff(t_s)))
+    return sensor.lowpass_hz >= 0.5 * fs_in and sensor.lowpass_hz < 0.5 * sensor.rate_hz
+
+
 def _draws(seed: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Independent streams for signs, bias, drift and noise, so that zeroing one term keeps the others."""
     kids = np.random.SeedSequence(int(seed)).spawn(4)
@@ -142,8 +153,10 @@ def measure(t_s: np.ndarray, wrench: np.ndarray, sensor: Sensor, seed: int | Non
     signs, bias_z, step_z, noise_z = _draws(seed, len(t_out))
 
     y = nonlinearity(x, fs, sensor.nonlinearity_fs, signs)
-    y = lowpass(t_s, y, sensor.lowpass_hz)
-    y = resample(t_s, y, t_out)
+    if filter_after_sampling(t_s, sensor):  # the step is too coarse for the cutoff, the sensor's rate is not
+        y = lowpass(t_out, resample(t_s, y, t_out), sensor.lowpass_hz)
+    else:
+        y = resample(t_s, lowpass(t_s, y, sensor.lowpass_hz), t_out)
     bias = _per_channel(sensor.bias_force_N, sensor.bias_torque_Nm)
     if bias.any():
         y = y + bias * bias_z

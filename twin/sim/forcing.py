@@ -193,7 +193,7 @@ class PoseSoil:
         self.R = np.asarray(plan.arc.R_A, dtype=float).tolist()
         self.origin = np.asarray(plan.arc.axis_origin, dtype=float).tolist()
         self.h0 = float(plan.arc.h0)
-        self.k_D = int(np.searchsorted(plan.t, plan.timing.t_D - 1e-12))  # first lift sample
+        self.k_D = plan.lift_start
         self.dt = float(model.opt.timestep)
         self.soil, self.evaluated = soil, evaluated
         self.h_D: float | None = None

@@ -167,7 +167,7 @@ def _coupling(scene: Scene, plan, ctrl: Controller, forcing, n: int) -> Coupling
     assert ps.p_axis is not None and ps.p_com is not None
     p_axis, p_com = (np.column_stack([np.interp(k, ps.index, p[:, j]) for j in range(3)]) for p in (ps.p_axis, ps.p_com))
     guess_xfrc = axis_to_com(R_A, guess[:, 0], guess[:, 1], guess[:, 2], p_axis, p_com)
-    k_D = int(np.searchsorted(plan.t, plan.timing.t_D - 1e-12))
+    k_D = plan.lift_start
     return Coupling(forcing.many, R_A, np.asarray(plan.arc.axis_origin, dtype=float), h0, k_D, guess, guess_xfrc)
 
 
@@ -248,7 +248,6 @@ def _finish(scene: Scene, plan, model, ctrl: Controller, logs: Logs, forcing, ho
         k = int(np.abs(ctrl.clip(tau_cmd) - force).max(axis=1).argmax())
         raise F.fault(k, k * dt, float(logs.soil[k, 0]), "applied actuator force differs from the clipped control law")
     tau = effective_torque(model, force, tau_cmd, logs.qacc, ctrl)
-    fast_force = force
     ft = ft_newton_euler(model, logs.sens, logs.xfrc, dt)  # the integrated motion's reading (its docstring)
     for name, arr in (("q", logs.q), ("qd", logs.qd), ("qacc", logs.qacc), ("tau", tau), ("ft", ft),
                       ("soil", logs.soil)):
@@ -261,7 +260,7 @@ def _finish(scene: Scene, plan, model, ctrl: Controller, logs: Logs, forcing, ho
                      "relaxation_passes": relaxed.passes, "relaxation_residual": relaxed.residual})
     elif forcing.closed:
         fast["coupling"] = "stepwise"
-    return ft, tau_cmd, tau, fast, fast_force
+    return ft, tau_cmd, tau, fast, force
 
 
 def simulate(scene: Scene, *, plan=None, progress: bool = False, ideal: bool = False,

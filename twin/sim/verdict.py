@@ -120,7 +120,7 @@ def _actual_axis_fk(res, ks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
 def spot_check(res, ks: np.ndarray, th: np.ndarray, hh: np.ndarray) -> float:
     """max |F_applied − F_model(actual pose)| over ks, relative to the model's peak |F| (module doc)."""
     plan = res.plan
-    k_D = int(np.searchsorted(plan.t, plan.timing.t_D - 1e-12))
+    k_D = plan.lift_start
     h = np.where(ks >= k_D, res.soil[ks, 1], hh)  # the lift: h0 frozen as the run does
     ok = h > 0
     if not ok.any():

@@ -81,6 +81,11 @@ class Plan:
         qdd = (1 - x) * self.qdd[i] + x * self.qdd[i + 1]
         return q, qd, qdd
 
+    @property
+    def lift_start(self) -> int:
+        """The first sample of the lift D–E (where the loop freezes h0, twin.sim.forcing)."""
+        return int(np.searchsorted(self.t, self.timing.t_D - 1e-12))
+
     def theta_at(self, t: float) -> float:
         """θ (rad) at any t."""
         return float(np.interp(t, self.t, self.theta))
